@@ -1,0 +1,97 @@
+"""The compiler: the phases in order, and a cache of compiled plans."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from himalaya.graph.phases.barriers import barriers
+from himalaya.graph.phases.condition import condition
+from himalaya.graph.phases.cull import cull
+from himalaya.graph.phases.plan import plan
+from himalaya.graph.phases.resources import resources
+from himalaya.graph.phases.schedule import schedule
+from himalaya.graph.phases.validate import validate
+from himalaya.graph.plan import Plan
+from himalaya.graph.registry import REGISTRY, PassRegistry
+from himalaya.graph.schema import PipelineDoc, load_pipeline
+from himalaya.graph.state import CompileOptions, GraphState
+
+PHASES = (condition, cull, schedule, resources, barriers)
+
+
+def compile_state(
+    doc: PipelineDoc, options: CompileOptions, registry: PassRegistry = REGISTRY
+) -> GraphState:
+    state = validate(doc, options, registry)
+    for phase in PHASES:
+        state = phase(state)
+    return state
+
+
+def compile_plan(
+    doc: PipelineDoc | str | Path,
+    options: CompileOptions | None = None,
+    registry: PassRegistry = REGISTRY,
+) -> Plan:
+    if not isinstance(doc, PipelineDoc):
+        doc = load_pipeline(doc)
+    return plan(compile_state(doc, options or CompileOptions(), registry))
+
+
+def _freeze(value: Any) -> Any:
+    if isinstance(value, dict):
+        return tuple(sorted((k, _freeze(v)) for k, v in value.items()))
+    if isinstance(value, list | tuple):
+        return tuple(_freeze(v) for v in value)
+    return value
+
+
+@dataclass
+class PlanCache:
+    """Compiled plans by (pipeline content, features, viewport, structural params, device).
+
+    Non-structural parameter changes do not enter the key: they update uniforms only.
+    """
+
+    registry: PassRegistry = REGISTRY
+    _plans: dict[tuple, tuple[GraphState, Plan]] = field(default_factory=dict)
+    hits: int = 0
+    misses: int = 0
+
+    def key(self, doc: PipelineDoc, options: CompileOptions) -> tuple:
+        structural = []
+        for name, overrides in options.overrides.items():
+            p = doc.spec.passes.get(name)
+            cls = self.registry.get(p.type) if p else None
+            fields = cls.Params.structural_fields() if cls else ()
+            structural.append((name, _freeze({k: v for k, v in overrides.items() if k in fields})))
+        return (
+            doc.content_hash,
+            options.features,
+            options.viewport,
+            options.async_compute,
+            options.present,
+            tuple(sorted(structural)),
+            _freeze(dict(options.settings)),
+        )
+
+    def get(self, doc: PipelineDoc, options: CompileOptions) -> Plan:
+        key = self.key(doc, options)
+        hit = self._plans.get(key)
+        if hit is not None:
+            self.hits += 1
+            return hit[1]
+        self.misses += 1
+        state = compile_state(doc, options, self.registry)
+        result = plan(state)
+        self._plans[key] = (state, result)
+        return result
+
+    def state_for(self, doc: PipelineDoc, options: CompileOptions) -> GraphState:
+        self.get(doc, options)
+        return self._plans[self.key(doc, options)][0]
+
+    def clear(self) -> None:
+        self._plans.clear()

@@ -1,0 +1,82 @@
+"""The pass plugin API: what a pass declares and the hooks the executor calls."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any, ClassVar, Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from himalaya.graph.slots import Slot
+
+if TYPE_CHECKING:
+    from himalaya.graph.recording import PassRecording, PassSetup
+
+PassKind = Literal["graphics", "compute", "ray_tracing", "transfer"]
+
+
+class PassParams(BaseModel):
+    """Base of every pass's knobs. Fields carry units and ranges; see `knob`/`structural`."""
+
+    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+
+    @classmethod
+    def structural_fields(cls) -> tuple[str, ...]:
+        return tuple(
+            name
+            for name, f in cls.model_fields.items()
+            if isinstance(f.json_schema_extra, dict) and f.json_schema_extra.get("structural")
+        )
+
+    def structural_key(self) -> tuple[tuple[str, Any], ...]:
+        return tuple((n, getattr(self, n)) for n in self.structural_fields())
+
+
+def knob(default: Any, description: str, *, unit: str = "", **constraints: Any) -> Any:
+    """A parameter that only changes uniforms: the graph stays as it is."""
+    return Field(default, description=description, json_schema_extra={"unit": unit}, **constraints)
+
+
+def structural(default: Any, description: str, *, unit: str = "", **constraints: Any) -> Any:
+    """A parameter that changes the graph (slots, formats, sizes): changing it recompiles."""
+    return Field(
+        default,
+        description=description,
+        json_schema_extra={"unit": unit, "structural": True},
+        **constraints,
+    )
+
+
+class Pass:
+    """Base class of pass plugins; register subclasses with ``@register_pass("type")``.
+
+    ``declare`` lists the slots (pure, used by the compiler without a GPU); ``setup``
+    builds pipelines once per compiled plan; ``record`` records one frame's commands and
+    sees only the resources its slots declared, already bound.
+    """
+
+    type_name: ClassVar[str] = ""
+    kind: ClassVar[PassKind] = "compute"
+    requires: ClassVar[tuple[str, ...]] = ()
+    # A pass with side effects (writes outside the graph) is never culled.
+    side_effects: ClassVar[bool] = False
+    Params: ClassVar[type[PassParams]] = PassParams
+
+    def __init__(self, name: str, params: PassParams, settings: Mapping[str, Any]) -> None:
+        self.name = name
+        self.params = params
+        self.settings = settings
+
+    @classmethod
+    def declare(cls, params: PassParams, settings: Mapping[str, Any]) -> Sequence[Slot]:
+        raise NotImplementedError(f"pass type '{cls.type_name}' declares no slots")
+
+    def setup(self, setup: PassSetup) -> None:
+        """Create pipelines and pass-owned buffers. Called once per compiled plan."""
+
+    def record(self, rec: PassRecording) -> None:
+        raise NotImplementedError(f"pass type '{self.type_name}' does not record")
+
+    def set_params(self, params: PassParams) -> None:
+        """Non-structural parameter change: takes effect from the next recorded frame."""
+        self.params = params

@@ -1,0 +1,170 @@
+"""Phase 6: barriers. synchronization2 barriers from the ordered usages of every resource.
+
+Each resource is followed through the frame as a state machine (layout, queue, pending
+writes, stages that read since). The frame repeats, so the state at the start of a frame
+is the state at its end: the first write of a frame waits for last frame's readers
+(write-after-read across frames), and a temporal pair alternates roles, the image written
+now being read as ``.history`` next frame. The swapchain image starts UNDEFINED at the
+acquire semaphore's wait stage (COLOR_ATTACHMENT_OUTPUT) and ends in PRESENT_SRC_KHR.
+
+Barriers of one level and queue form one batch. Where a resource moves between queue
+families with its contents, a release (after the level, on the old queue) and an acquire
+(before the level, on the new queue) are emitted; the semaphore between the two segments
+orders them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+from himalaya.graph.plan import Barrier
+from himalaya.graph.state import GraphState
+from himalaya.graph.usage import Access, slot_access
+from himalaya.rhi.formats import FORMATS
+
+ACQUIRE_STAGE = "COLOR_ATTACHMENT_OUTPUT"
+
+
+def _names(items: frozenset[str] | set[str]) -> str:
+    return "|".join(sorted(items)) if items else "NONE"
+
+
+@dataclass
+class _Step:
+    level: int
+    queue: str
+    before: str
+    access: Access
+    writes: bool
+    discard: bool  # no use in the step needs the old contents
+    history: bool
+
+
+@dataclass
+class _State:
+    layout: str | None
+    queue: str
+    write_stages: frozenset[str] = frozenset()
+    write_access: frozenset[str] = frozenset()
+    read_stages: frozenset[str] = frozenset()
+    visible: set[tuple[str, str]] = field(default_factory=set)
+    level: int = -1
+
+
+def _steps(state: GraphState, name: str, history: bool) -> list[_Step]:
+    nodes = state.node_map
+    decl = state.decls[name]
+    is_depth = decl.image is not None and FORMATS[decl.image.format].depth
+    steps: list[_Step] = []
+    for li, level in enumerate(state.levels):
+        by_queue: dict[str, _Step] = {}
+        for pname in level:
+            n = nodes[pname]
+            for u in n.uses:
+                if u.resource != name or u.history != history:
+                    continue
+                resolved = any(x.slot.resolve_of == u.slot.name for x in n.uses)
+                acc = slot_access(u.slot, n.kind, is_depth=is_depth, resolved=resolved)
+                q = state.queues[pname]
+                step = by_queue.get(q)
+                if step is None:
+                    by_queue[q] = _Step(li, q, pname, acc, u.writes, u.creates, history)
+                else:
+                    step.access = step.access.merged(acc)
+                    step.writes |= u.writes
+                    step.discard &= u.creates
+        steps.extend(by_queue.values())
+    return steps
+
+
+def barriers(state: GraphState) -> GraphState:
+    out: list[Barrier] = []
+    resources = dict(state.resources)
+    presented = state.doc.spec.outputs[0] if state.options.present else None
+    for name, res in state.resources.items():
+        steps = _steps(state, name, False)
+        if res.kind == "temporal":
+            steps += _steps(state, name, True)
+        concurrent = any(
+            a.level == b.level and a.queue != b.queue for a in steps for b in steps
+        )
+        emitted: list[Barrier] = []
+        if name == presented:
+            s = _State("UNDEFINED", "graphics", write_stages=frozenset({ACQUIRE_STAGE}))
+            s = _walk(name, steps, s, emitted, concurrent)
+            emitted.append(Barrier(
+                -1, "graphics", None, name, False, _names(s.write_stages | s.read_stages),
+                "NONE", _names(s.write_access), "NONE", s.layout, "PRESENT_SRC_KHR"))
+            final_layout = "PRESENT_SRC_KHR"
+        else:
+            start = _State("UNDEFINED" if res.type == "image" else None, steps[0].queue)
+            end = _walk(name, steps, start, [], concurrent)
+            _walk(name, steps, end, emitted, concurrent)
+            current = [s for s in steps if not s.history]
+            final_layout = current[-1].access.layout if current else None
+        out.extend(emitted)
+        resources[name] = replace(
+            res, final_layout=final_layout, sharing="concurrent" if concurrent else "exclusive"
+        )
+    order = {name: i for i, level in enumerate(state.levels) for name in level}
+    out.sort(key=lambda b: (b.level if b.level >= 0 else 1 << 30, b.kind == "release",
+                            order.get(b.before or "", 0), b.resource, b.history))
+    return state.with_(barriers=tuple(out), resources=resources)
+
+
+def _walk(
+    name: str, steps: list[_Step], s: _State, out: list[Barrier], concurrent: bool
+) -> _State:
+    for t in steps:
+        a = t.access
+        layout_change = a.layout is not None and a.layout != s.layout
+        old = "UNDEFINED" if (t.discard and a.layout is not None) else s.layout
+        if s.queue != t.queue:
+            if t.discard or concurrent:
+                # The semaphore between the queues orders the work and flushes memory;
+                # only a layout change still needs a barrier, on the new queue.
+                if layout_change or (t.discard and a.layout is not None):
+                    out.append(Barrier(t.level, t.queue, t.before, name, t.history, "NONE",
+                                       _names(a.stages), "NONE", _names(a.accesses), old,
+                                       a.layout))
+            else:
+                src_stages = s.write_stages | s.read_stages
+                out.append(Barrier(s.level, s.queue, t.before, name, t.history,
+                                   _names(src_stages), "NONE", _names(s.write_access), "NONE",
+                                   s.layout, a.layout, "release", s.queue, t.queue))
+                out.append(Barrier(t.level, t.queue, t.before, name, t.history, "NONE",
+                                   _names(a.stages), "NONE", _names(a.accesses), s.layout,
+                                   a.layout, "acquire", s.queue, t.queue))
+            s = _after(s, t, visible_to=a)
+            continue
+        if t.writes or layout_change:
+            src_stages = s.write_stages | s.read_stages
+            if src_stages or layout_change:
+                out.append(Barrier(t.level, t.queue, t.before, name, t.history,
+                                   _names(src_stages), _names(a.stages), _names(s.write_access),
+                                   _names(a.accesses), old, a.layout))
+            s = _after(s, t, visible_to=a)
+            continue
+        needed = {(st, ac) for st in a.stages for ac in a.reads}
+        if s.write_stages and not needed <= s.visible:
+            out.append(Barrier(t.level, t.queue, t.before, name, t.history,
+                               _names(s.write_stages), _names(a.stages), _names(s.write_access),
+                               _names(a.accesses), s.layout, a.layout))
+            s.visible |= needed
+            # The write is available now; later barriers chain through these stages and
+            # need not flush it again.
+            s.write_access = frozenset()
+        s.read_stages = s.read_stages | a.stages
+        s.level = t.level
+    return s
+
+
+def _after(s: _State, t: _Step, visible_to: Access) -> _State:
+    a = t.access
+    visible = {(st, ac) for st in visible_to.stages for ac in visible_to.accesses}
+    if t.writes:
+        # Nothing has seen this step's own writes yet.
+        return _State(a.layout, t.queue, a.stages, a.writes, frozenset(), set(), t.level)
+    # A layout transition or an ownership transfer without a write: later accesses must
+    # still be ordered after it, as if it were a write that needs no flush.
+    return _State(a.layout, t.queue, a.stages, frozenset(), a.stages, visible, t.level)

@@ -1,0 +1,87 @@
+"""Phase 2: condition. `requires` and `when:` against the scene's features and settings.
+
+A pass whose required input is no longer produced is dropped too, with the chain of
+reasons, so a user reads why ("input 'mask' is not produced: pass 'alpha' was culled:
+the scene has no alpha-masked materials").
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+from himalaya.graph.errors import GraphErrors
+from himalaya.graph.expr import evaluate
+from himalaya.graph.features import missing_reason
+from himalaya.graph.state import GraphState, Node, Use
+
+
+def condition(state: GraphState) -> GraphState:
+    features = state.options.features
+    culled: dict[str, str] = {}
+    for n in state.nodes:
+        missing = [f for f in n.cls.requires if f not in features]
+        if missing:
+            culled[n.name] = f"requires {missing[0]}: {missing_reason(missing[0])}"
+        elif n.when is not None and not evaluate(n.when, features, state.settings):
+            culled[n.name] = f"when: {state.doc.spec.passes[n.name].when} is false"
+
+    nodes = list(state.nodes)
+    changed = True
+    while changed:
+        changed = False
+        creators: dict[str, list[Node]] = {}
+        for n in nodes:
+            if n.name in culled:
+                continue
+            for u in n.uses:
+                if u.creates:
+                    creators.setdefault(u.resource, []).append(n)
+        for i, n in enumerate(nodes):
+            if n.name in culled:
+                continue
+            kept: list[Use] = []
+            for u in n.uses:
+                # A use that reads (including an update of a resource) needs a creator.
+                needs_input = u.history or not u.creates
+                if not needs_input or u.resource in creators:
+                    kept.append(u)
+                    continue
+                if u.slot.optional:
+                    changed = True
+                    continue
+                culled[n.name] = (
+                    f"input '{u.slot.name}' ({u.resource}) is not produced: "
+                    + why_not_produced(state, u.resource, culled)
+                )
+                changed = True
+                break
+            else:
+                if len(kept) != len(n.uses):
+                    nodes[i] = replace(n, uses=tuple(kept))
+
+    errors = []
+    creators = {}
+    for n in nodes:
+        if n.name in culled:
+            continue
+        for u in n.uses:
+            if u.creates:
+                if u.resource in creators:
+                    errors.append(state.doc.error(
+                        u.loc, f"resource '{u.resource}' is written from scratch by both "
+                        f"'{creators[u.resource]}' and '{n.name}'; the second must load it "
+                        "(update) or write another resource, or use when: to keep one"))
+                creators[u.resource] = n.name
+    if errors:
+        raise GraphErrors(errors)
+    return state.with_(nodes=tuple(nodes), culled=culled)
+
+
+def why_not_produced(state: GraphState, resource: str, culled: dict[str, str]) -> str:
+    writers = [
+        n for n in state.nodes if any(u.resource == resource and u.writes for u in n.uses)
+    ]
+    reasons = [
+        f"pass '{w.name}' was culled ({culled[w.name]})" for w in writers if w.name in culled
+    ]
+    return "; ".join(reasons) or "no active pass creates it"

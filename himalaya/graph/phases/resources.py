@@ -1,0 +1,63 @@
+"""Phase 5: resources. Each image's kind, size and usage, derived from the declarations.
+
+- imported: owned outside the graph (the swapchain image when presenting);
+- temporal: some pass reads its ``.history``: two images, swapped every frame;
+- managed: sized relative to the viewport, so recreated on resize;
+- transient: a fixed size, alive for the frame (aliasing them is a later step).
+"""
+
+from __future__ import annotations
+
+from himalaya.graph.plan import Resource
+from himalaya.graph.state import GraphState
+from himalaya.graph.usage import BUFFER_USAGE_FLAGS, IMAGE_USAGE_FLAGS
+
+
+def resources(state: GraphState) -> GraphState:
+    active = state.active_nodes()
+    order = {name: i for i, level in enumerate(state.levels) for name in level}
+    active.sort(key=lambda n: (order[n.name], n.index))
+    presented = state.doc.spec.outputs[0] if state.options.present else None
+    out: dict[str, Resource] = {}
+    for name, decl in state.decls.items():
+        uses = [(n, u) for n in active for u in n.uses if u.resource == name]
+        if not uses:
+            continue
+        temporal = any(u.history for _, u in uses)
+        writers = tuple(dict.fromkeys(n.name for n, u in uses if u.writes))
+        readers = tuple(dict.fromkeys(n.name for n, u in uses if not u.writes))
+        if decl.image is not None:
+            img = decl.image
+            flags = {IMAGE_USAGE_FLAGS[u.slot.usage] for _, u in uses}
+            if name in state.doc.spec.outputs:
+                flags.add("TRANSFER_SRC")  # outputs can be read back or blitted
+            if temporal:
+                flags.add("TRANSFER_DST")  # history is cleared before its first frame
+            if name == presented:
+                kind = "imported"
+            elif temporal:
+                kind = "temporal"
+            elif img.size.is_relative:
+                kind = "managed"
+            else:
+                kind = "transient"
+            w, h = img.size.resolve(state.options.viewport)
+            out[name] = Resource(
+                name, "image", kind, img.format, img.size.describe(), w, h, img.samples,
+                img.layers, img.mips, 0, tuple(sorted(flags)), None, writers, readers,
+            )
+        else:
+            buf = decl.buffer
+            assert buf is not None
+            flags = {BUFFER_USAGE_FLAGS[u.slot.usage] for _, u in uses}
+            if name in state.doc.spec.outputs:
+                flags.add("TRANSFER_SRC")
+            if temporal:
+                flags.add("TRANSFER_DST")
+            kind = "temporal" if temporal else "managed" if buf.is_relative else "transient"
+            size = f"{buf.bytes_per_pixel} B/pixel" if buf.is_relative else f"{buf.size} B"
+            out[name] = Resource(
+                name, "buffer", kind, None, size, 0, 0, 1, 1, 1,
+                buf.resolve(state.options.viewport), tuple(sorted(flags)), None, writers, readers,
+            )
+    return state.with_(resources=out)

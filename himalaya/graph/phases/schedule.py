@@ -1,0 +1,145 @@
+"""Phase 4: schedule. A DAG of dependencies; its topological levels are the concurrency.
+
+A resource name is one value per frame: the pass that creates it runs first, passes that
+update it (a slot that loads and writes) follow in file order, and every pass that reads
+it runs after all of them. Readers that need different layouts of one image are ordered
+in file order, since one image cannot be in two layouts at once. A read of ``.history``
+sees last frame's value and adds no edge within the frame.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import networkx as nx
+
+from himalaya.graph.plan import Segment, Wait
+from himalaya.graph.state import GraphState, Node, Use
+from himalaya.graph.usage import slot_access
+from himalaya.rhi.formats import FORMATS
+
+
+def use_layout(state: GraphState, node: Node, u: Use) -> str | None:
+    decl = state.decls[u.resource]
+    is_depth = decl.image is not None and FORMATS[decl.image.format].depth
+    return slot_access(u.slot, node.kind, is_depth=is_depth).layout
+
+
+def build_dag(state: GraphState) -> nx.DiGraph:
+    active = state.active_nodes()
+    dag = nx.DiGraph()
+    for n in active:
+        dag.add_node(n.name, index=n.index)
+
+    def edge(a: str, b: str, kind: str, resource: str) -> None:
+        if a == b:
+            return
+        if dag.has_edge(a, b):
+            dag.edges[a, b]["why"].append((kind, resource))
+        else:
+            dag.add_edge(a, b, why=[(kind, resource)])
+
+    per_resource: dict[str, list[tuple[Node, Use]]] = {}
+    for n in active:
+        for u in n.uses:
+            if not u.history:
+                per_resource.setdefault(u.resource, []).append((n, u))
+    for resource, pairs in per_resource.items():
+        writers = [(n, u) for n, u in pairs if u.writes]
+        writers.sort(key=lambda p: (not p[1].creates, p[0].index))
+        for (a, _), (b, _) in itertools.pairwise(writers):
+            edge(a.name, b.name, "write-after-write", resource)
+        readers = [(n, u) for n, u in pairs if not u.writes]
+        if writers:
+            last = writers[-1][0].name
+            for r, _ in readers:
+                edge(last, r.name, "read-after-write", resource)
+        readers.sort(key=lambda p: p[0].index)
+        for (a, ua), (b, ub) in itertools.pairwise(readers):
+            if use_layout(state, a, ua) != use_layout(state, b, ub):
+                edge(a.name, b.name, "layout order", resource)
+    return dag
+
+
+def schedule(state: GraphState) -> GraphState:
+    dag = build_dag(state)
+    if not nx.is_directed_acyclic_graph(dag):
+        cycle = nx.find_cycle(dag)
+        steps = []
+        for a, b in cycle:
+            kind, res = dag.edges[a, b]["why"][0]
+            steps.append(f"'{b}' reads '{res}' from '{a}'" if kind == "read-after-write"
+                         else f"'{b}' follows '{a}' ({kind} of '{res}')")
+        first = cycle[0][0]
+        raise state.doc.error(
+            ("passes", first), "dependency cycle: " + "; ".join(steps)
+            + ". Break it by writing a new resource or reading a .history"
+        )
+    levels = []
+    for gen in nx.topological_generations(dag):
+        levels.append(tuple(sorted(gen, key=lambda name: dag.nodes[name]["index"])))
+    nodes = state.node_map
+    queues = _assign_queues(state, levels, nodes)
+    segments = _segments(dag, levels, queues)
+    return state.with_(dag=dag, levels=tuple(levels), queues=queues, segments=segments)
+
+
+def _assign_queues(
+    state: GraphState, levels: list[tuple[str, ...]], nodes: dict[str, Node]
+) -> dict[str, str]:
+    """Compute passes go to the async compute queue when the device has one and either the
+    file asks for it or (``auto``) the level also has graphics work to overlap with."""
+    use_async = state.options.async_compute and bool(state.settings.get("async_compute", True))
+    presented = state.doc.spec.outputs[0] if state.options.present else None
+    queues: dict[str, str] = {}
+    for level in levels:
+        has_graphics = any(nodes[p].kind != "compute" for p in level)
+        for p in level:
+            n = nodes[p]
+            on_async = (
+                use_async
+                and n.kind == "compute"
+                and (n.queue_pref == "async_compute" or (n.queue_pref == "auto" and has_graphics))
+                # the swapchain image is acquired and presented on the graphics queue
+                and not any(u.resource == presented for u in n.uses)
+            )
+            queues[p] = "async_compute" if on_async else "graphics"
+    return queues
+
+
+def _segments(
+    dag: nx.DiGraph, levels: list[tuple[str, ...]], queues: dict[str, str]
+) -> tuple[Segment, ...]:
+    """Split the frame into per-queue runs of levels; a run ends where one of its passes
+    must wait for another queue. Waits only point to runs that start at an earlier level,
+    so the submissions cannot deadlock."""
+    segments: list[dict] = []
+    open_seg: dict[str, dict] = {}
+    seg_of: dict[str, dict] = {}
+    for li, level in enumerate(levels):
+        for queue in ("graphics", "async_compute"):
+            passes = [p for p in level if queues[p] == queue]
+            if not passes:
+                continue
+            waits: dict[int, str] = {}
+            for p in passes:
+                for pred in dag.predecessors(p):
+                    if queues[pred] != queue:
+                        waits[seg_of[pred]["index"]] = "ALL_COMMANDS"
+            seg = open_seg.get(queue)
+            if seg is None or waits:
+                seg = {"index": len(segments), "queue": queue, "levels": [], "passes": [],
+                       "waits": waits}
+                segments.append(seg)
+                open_seg[queue] = seg
+            seg["levels"].append(li)
+            seg["passes"].extend(passes)
+            for p in passes:
+                seg_of[p] = seg
+    return tuple(
+        Segment(
+            s["index"], s["queue"], tuple(s["levels"]), tuple(s["passes"]),
+            tuple(Wait(segments[i]["queue"], i, st) for i, st in sorted(s["waits"].items())),
+        )
+        for s in segments
+    )

@@ -1,0 +1,262 @@
+"""Phase 1: load and validate. Every error names the file, the line and the field."""
+
+from __future__ import annotations
+
+import difflib
+from dataclasses import replace
+
+from pydantic import ValidationError
+
+from himalaya.graph.errors import GraphError, GraphErrors
+from himalaya.graph.expr import ExpressionError, parse_when
+from himalaya.graph.registry import REGISTRY, PassRegistry
+from himalaya.graph.schema import PipelineDoc, split_history
+from himalaya.graph.slots import ImageDesc, Size, Usage
+from himalaya.graph.state import CompileOptions, GraphState, Node, ResourceDecl, Use
+from himalaya.rhi.formats import FORMATS, UnknownFormatError, format_info
+
+
+def _suggest(name: str, options: list[str]) -> str:
+    close = difflib.get_close_matches(name, options, n=1)
+    hint = f" Did you mean '{close[0]}'?" if close else ""
+    return f"{hint} (known: {', '.join(options) or 'none'})"
+
+
+def validate(
+    doc: PipelineDoc, options: CompileOptions, registry: PassRegistry = REGISTRY
+) -> GraphState:
+    spec = doc.spec
+    settings = {**spec.settings, **options.settings}
+    errors: list[GraphError] = []
+    nodes: list[Node] = []
+
+    for name in options.overrides:
+        if name not in spec.passes:
+            errors.append(doc.error(("passes",), f"parameter override for unknown pass '{name}'"))
+
+    for index, (name, p) in enumerate(spec.passes.items()):
+        base = ("passes", name)
+        cls = registry.get(p.type)
+        if cls is None:
+            errors.append(
+                doc.error((*base, "type"), f"unknown pass type '{p.type}'."
+                          + _suggest(p.type, registry.names()))
+            )
+            continue
+        merged = {**p.params, **options.overrides.get(name, {})}
+        try:
+            params = cls.Params.model_validate(merged)
+        except ValidationError as exc:
+            for err in exc.errors():
+                loc = (*base, "params", *(str(x) for x in err["loc"]))
+                msg = err["msg"]
+                if err["type"] == "extra_forbidden":
+                    fields = ", ".join(cls.Params.model_fields) or "none"
+                    msg = f"unknown parameter '{err['loc'][-1]}' (parameters: {fields})"
+                errors.append(doc.error(loc, f"{msg} (pass type {p.type})"))
+            continue
+        slots = {s.name: s for s in cls.declare(params, settings)}
+        uses: list[Use] = []
+        for section, wiring in (("reads", p.reads), ("writes", p.writes)):
+            for slot_name, wired in wiring.items():
+                loc = (*base, section, slot_name)
+                slot = slots.get(slot_name)
+                if slot is None:
+                    errors.append(doc.error(
+                        loc, f"pass type '{p.type}' has no slot '{slot_name}'."
+                        + _suggest(slot_name, list(slots))))
+                    continue
+                resource, history = split_history(wired)
+                history = history or slot.history
+                if section == "reads" and slot.writes:
+                    errors.append(doc.error(
+                        loc,
+                        f"slot '{slot_name}' ({slot.usage.value}) writes; wire it under writes:"))
+                    continue
+                if section == "writes" and not slot.writes:
+                    errors.append(doc.error(
+                        loc, f"slot '{slot_name}' ({slot.usage.value}) only reads; "
+                        "wire it under reads:"))
+                    continue
+                if section == "writes" and history:
+                    errors.append(doc.error(loc, "a history (previous frame) cannot be written"))
+                    continue
+                uses.append(Use(name, slot, resource, history, loc))
+        wired = set(p.reads) | set(p.writes)
+        for slot in slots.values():
+            if slot.name not in wired and not slot.optional:
+                direction = "output" if slot.writes else "input"
+                errors.append(doc.error(
+                    base, f"required {direction} slot '{slot.name}' ({slot.usage.value}) of "
+                    f"pass '{name}' (type {p.type}) is not wired"))
+        _check_same_resource_twice(doc, name, uses, errors)
+        when = None
+        if p.when is not None:
+            try:
+                when = parse_when(p.when, settings)
+            except ExpressionError as exc:
+                errors.append(doc.error((*base, "when"), str(exc)))
+        nodes.append(Node(
+            name, p.type, cls, params, tuple(uses), tuple(slots.values()), index, when, p.queue
+        ))
+
+    if errors:
+        raise GraphErrors(errors)
+    decls = _declare_resources(doc, nodes, errors)
+    _check_resolves(doc, nodes, decls, errors)
+    for i, out in enumerate(spec.outputs):
+        if out not in decls:
+            errors.append(doc.error(("outputs", i), f"output '{out}' is not written by any pass"))
+    if errors:
+        raise GraphErrors(errors)
+    return GraphState(doc, options, settings, nodes=tuple(nodes), decls=decls)
+
+
+def _check_same_resource_twice(
+    doc: PipelineDoc, name: str, uses: list[Use], errors: list[GraphError]
+) -> None:
+    seen: dict[tuple[str, bool], Use] = {}
+    for u in uses:
+        key = (u.resource, u.history)
+        other = seen.get(key)
+        if other is not None and (u.writes or other.writes):
+            errors.append(doc.error(
+                u.loc, f"pass '{name}' both reads and writes '{u.resource}' through slots "
+                f"'{other.slot.name}' and '{u.slot.name}'; write a new resource instead"))
+        seen[key] = u
+
+
+def _apply_overrides(desc: ImageDesc, o: object) -> ImageDesc:
+    from himalaya.graph.schema import ResourceSpec
+
+    assert isinstance(o, ResourceSpec)
+    size = desc.size
+    if o.size is not None:
+        if o.size == "viewport":
+            size = Size.relative(1.0)
+        elif o.size == "half":
+            size = Size.relative(0.5)
+        elif o.size == "quarter":
+            size = Size.relative(0.25)
+        elif isinstance(o.size, tuple):
+            size = Size.absolute(*o.size)
+        else:
+            size = Size.relative(float(o.size))
+    return replace(
+        desc,
+        format=o.format or desc.format,
+        size=size,
+        samples=o.samples or desc.samples,
+        layers=o.layers or desc.layers,
+        mips=o.mips or desc.mips,
+    )
+
+
+def _declare_resources(
+    doc: PipelineDoc, nodes: list[Node], errors: list[GraphError]
+) -> dict[str, ResourceDecl]:
+    by_resource: dict[str, list[Use]] = {}
+    for n in nodes:
+        for u in n.uses:
+            by_resource.setdefault(u.resource, []).append(u)
+    for rname in doc.spec.resources:
+        if rname not in by_resource:
+            errors.append(doc.error(("resources", rname), f"no pass uses resource '{rname}'"))
+
+    decls: dict[str, ResourceDecl] = {}
+    for rname, uses in by_resource.items():
+        writers = [u for u in uses if u.writes]
+        if not writers:
+            u = uses[0]
+            what = "its history is read" if u.history else "it is read"
+            errors.append(doc.error(
+                u.loc, f"resource '{rname}' is never written: {what} by pass '{u.pass_name}' "
+                "but no pass writes it"))
+            continue
+        described = [u for u in writers if u.slot.image or u.slot.buffer]
+        creators = [u for u in described if u.creates] or described
+        if not creators:
+            errors.append(doc.error(
+                writers[0].loc, f"no pass describes resource '{rname}' (format, size): its "
+                "writers only update it"))
+            continue
+        creator = creators[0]
+        image = creator.slot.image
+        buffer = creator.slot.buffer
+        override = doc.spec.resources.get(rname)
+        if image is not None and override is not None:
+            image = _apply_overrides(image, override)
+        if image is not None:
+            try:
+                format_info(image.format)
+            except UnknownFormatError as exc:
+                loc = creator.loc
+                if override is not None and override.format:
+                    loc = ("resources", rname, "format")
+                errors.append(doc.error(loc, str(exc.args[0])))
+                continue
+        decl = ResourceDecl(rname, "image" if image else "buffer", image, buffer, creator.pass_name)
+        decls[rname] = decl
+        for u in uses:
+            _check_use(doc, decl, u, uses, errors)
+    return decls
+
+
+def _check_use(
+    doc: PipelineDoc, decl: ResourceDecl, u: Use, uses: list[Use], errors: list[GraphError]
+) -> None:
+    slot = u.slot
+    rtype = slot.resource_type
+    if rtype != "any" and rtype != decl.type:
+        errors.append(doc.error(
+            u.loc, f"slot '{slot.name}' of pass '{u.pass_name}' takes a {rtype} but "
+            f"'{decl.name}' is a {decl.type} (created by '{decl.creator}')"))
+        return
+    if decl.image is None:
+        return
+    fmt = FORMATS[decl.image.format]
+    where = f"'{decl.name}' is {fmt.name} (created by '{decl.creator}')"
+    if slot.formats is not None and fmt.name not in slot.formats:
+        errors.append(doc.error(
+            u.loc, f"format mismatch: slot '{slot.name}' of pass '{u.pass_name}' accepts "
+            f"{', '.join(slot.formats)} but {where}"))
+    if slot.image is not None and u.pass_name != decl.creator and slot.image.format != fmt.name:
+        errors.append(doc.error(
+            u.loc, f"format mismatch: pass '{u.pass_name}' writes slot '{slot.name}' as "
+            f"{slot.image.format} but {where}"))
+    storage = slot.usage in (Usage.STORAGE_READ, Usage.STORAGE_WRITE, Usage.STORAGE_READ_WRITE)
+    if storage and (fmt.srgb or fmt.depth):
+        errors.append(doc.error(
+            u.loc, f"{fmt.name} cannot be a storage image (slot '{slot.name}'); use a "
+            "linear format such as rgba8 and encode in the shader"))
+    if slot.usage is Usage.COLOR_ATTACHMENT and fmt.depth:
+        errors.append(doc.error(u.loc, f"slot '{slot.name}' is a color attachment but {where}"))
+    if slot.usage in (Usage.DEPTH_ATTACHMENT, Usage.DEPTH_READ) and not fmt.depth:
+        errors.append(doc.error(u.loc, f"slot '{slot.name}' is a depth attachment but {where}"))
+    if slot.usage is Usage.RESOLVE and decl.image.samples != 1:
+        errors.append(doc.error(
+            u.loc, f"resolve target '{decl.name}' must be single-sampled, "
+            f"not {decl.image.samples} samples"))
+
+
+def _check_resolves(
+    doc: PipelineDoc, nodes: list[Node], decls: dict[str, ResourceDecl], errors: list[GraphError]
+) -> None:
+    for n in nodes:
+        by_slot = {u.slot.name: u for u in n.uses}
+        for u in n.uses:
+            if u.slot.usage is not Usage.RESOLVE or u.slot.resolve_of is None:
+                continue
+            src = by_slot.get(u.slot.resolve_of)
+            target, source = decls.get(u.resource), decls.get(src.resource) if src else None
+            if src is None or target is None or source is None:
+                continue
+            assert target.image is not None and source.image is not None
+            if source.image.samples == 1:
+                errors.append(doc.error(
+                    u.loc, f"slot '{u.slot.name}' resolves '{source.name}', which is not "
+                    "multisampled; drop the resolve or raise the samples"))
+            elif source.image.format != target.image.format:
+                errors.append(doc.error(
+                    u.loc, f"format mismatch: resolve of {source.image.format} "
+                    f"'{source.name}' into {target.image.format} '{target.name}'"))

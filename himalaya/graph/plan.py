@@ -1,0 +1,206 @@
+"""The compiled plan: pure data (no Vulkan handles) that prints as text, JSON and DOT."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+
+@dataclass(frozen=True)
+class PlannedSlot:
+    slot: str
+    resource: str | None  # None: an optional slot left unwired (bound to a default)
+    usage: str
+    history: bool
+    descriptor: str | None  # push-descriptor kind, None for attachments/vertex/...
+    binding: int | None  # binding in the pass's push-descriptor set
+
+
+@dataclass(frozen=True)
+class PlannedPass:
+    name: str
+    type: str
+    kind: str
+    level: int
+    queue: str
+    order: int  # position in execution order
+    slots: tuple[PlannedSlot, ...]
+
+
+@dataclass(frozen=True)
+class CulledPass:
+    name: str
+    type: str
+    reason: str
+
+
+@dataclass(frozen=True)
+class Resource:
+    name: str
+    type: str  # image | buffer
+    kind: str  # imported | managed | temporal | transient
+    format: str | None
+    size: str  # the size class as written: viewport, viewport*0.5, 256x256, 4096 B
+    width: int
+    height: int
+    samples: int
+    layers: int
+    mips: int
+    bytes: int  # buffers
+    usage: tuple[str, ...]  # VK_IMAGE_USAGE_*/VK_BUFFER_USAGE_* names
+    final_layout: str | None
+    writers: tuple[str, ...]
+    readers: tuple[str, ...]
+    # "concurrent" when passes on two queue families use it within one level
+    sharing: str = "exclusive"
+
+
+@dataclass(frozen=True)
+class Barrier:
+    """One image or buffer barrier (synchronization2).
+
+    ``level``/``queue`` place it in the batch recorded before that level's passes on that
+    queue (``release`` barriers go after the level instead; ``level`` -1 means after the
+    last level, as for the swapchain's transition to PRESENT_SRC_KHR). ``before`` names the
+    pass whose use needs it; ``history`` says which of a temporal pair it applies to.
+    """
+
+    level: int
+    queue: str
+    before: str | None
+    resource: str
+    history: bool
+    src_stage: str
+    dst_stage: str
+    src_access: str
+    dst_access: str
+    old_layout: str | None
+    new_layout: str | None
+    kind: str = "barrier"  # barrier | release | acquire
+    src_queue: str | None = None
+    dst_queue: str | None = None
+
+    def describe(self) -> str:
+        res = self.resource + (".history" if self.history else "")
+        lay = f" {self.old_layout}->{self.new_layout}" if self.new_layout else ""
+        q = f" {self.kind} {self.src_queue}->{self.dst_queue}" if self.kind != "barrier" else ""
+        return (
+            f"before {self.before or '(end of frame)'}: {res}{lay} "
+            f"[{self.src_stage}/{self.src_access} -> {self.dst_stage}/{self.dst_access}]{q}"
+        )
+
+
+@dataclass(frozen=True)
+class Wait:
+    queue: str
+    segment: int
+    stage: str
+
+
+@dataclass(frozen=True)
+class Segment:
+    """A run of levels on one queue, submitted together; waits on other queues' segments."""
+
+    index: int
+    queue: str
+    levels: tuple[int, ...]
+    passes: tuple[str, ...]
+    waits: tuple[Wait, ...] = ()
+
+
+@dataclass(frozen=True)
+class Plan:
+    pipeline: str
+    file: str
+    viewport: tuple[int, int]
+    features: tuple[str, ...]
+    passes: tuple[PlannedPass, ...]
+    culled: tuple[CulledPass, ...]
+    resources: tuple[Resource, ...]
+    barriers: tuple[Barrier, ...]
+    segments: tuple[Segment, ...]
+    outputs: tuple[str, ...]
+    present: bool
+    levels: tuple[tuple[str, ...], ...] = field(default=())
+
+    def resource(self, name: str) -> Resource:
+        for r in self.resources:
+            if r.name == name:
+                return r
+        raise KeyError(name)
+
+    def pass_(self, name: str) -> PlannedPass:
+        for p in self.passes:
+            if p.name == name:
+                return p
+        raise KeyError(name)
+
+    def barriers_before(self, level: int, queue: str = "graphics") -> list[Barrier]:
+        return [
+            b for b in self.barriers
+            if b.level == level and b.queue == queue and b.kind != "release"
+        ]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "pipeline": self.pipeline,
+            "file": self.file,
+            "viewport": list(self.viewport),
+            "features": list(self.features),
+            "outputs": list(self.outputs),
+            "passes": [
+                {
+                    "name": p.name,
+                    "type": p.type,
+                    "kind": p.kind,
+                    "level": p.level,
+                    "queue": p.queue,
+                    "slots": [asdict(s) for s in p.slots],
+                }
+                for p in self.passes
+            ],
+            "culled": [{"name": c.name, "type": c.type, "reason": c.reason} for c in self.culled],
+            "resources": [
+                {
+                    "name": r.name,
+                    "type": r.type,
+                    "kind": r.kind,
+                    "format": r.format,
+                    "size": [r.width, r.height] if r.type == "image" else r.bytes,
+                    "size_class": r.size,
+                    "samples": r.samples,
+                    "layers": r.layers,
+                    "mips": r.mips,
+                    "usage": list(r.usage),
+                }
+                for r in self.resources
+            ],
+            "barriers": [
+                {
+                    "before": b.before,
+                    "level": b.level,
+                    "queue": b.queue,
+                    "resource": b.resource,
+                    "history": b.history,
+                    "src_stage": b.src_stage,
+                    "dst_stage": b.dst_stage,
+                    "src_access": b.src_access,
+                    "dst_access": b.dst_access,
+                    "old_layout": b.old_layout,
+                    "new_layout": b.new_layout,
+                    "kind": b.kind,
+                    "src_queue": b.src_queue,
+                    "dst_queue": b.dst_queue,
+                }
+                for b in self.barriers
+            ],
+            "segments": [
+                {
+                    "queue": s.queue,
+                    "levels": list(s.levels),
+                    "passes": list(s.passes),
+                    "waits": [asdict(w) for w in s.waits],
+                }
+                for s in self.segments
+            ],
+        }

@@ -1,0 +1,132 @@
+"""The pipeline file schema (pydantic) and its loader with file/line/field errors."""
+
+from __future__ import annotations
+
+import hashlib
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+
+from himalaya.graph.errors import GraphError, GraphErrors
+from himalaya.graph.yaml_source import YamlSource, load_yaml, load_yaml_file
+
+NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+HISTORY_SUFFIX = ".history"
+# pydantic appends the union member it tried to an error's location
+_UNION_TAGS = frozenset({"str", "float", "int", "bool", "tuple[int,int]"})
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class ResourceSpec(_Strict):
+    """Overrides of a graph resource's description (the producing pass gives the rest)."""
+
+    format: str | None = None
+    size: str | float | tuple[int, int] | None = Field(
+        None, description="'viewport', 'half', 'quarter', a scale factor, or [width, height]"
+    )
+    samples: Literal[1, 2, 4, 8] | None = None
+    layers: int | None = Field(None, ge=1)
+    mips: int | None = Field(None, ge=1)
+
+    @field_validator("size")
+    @classmethod
+    def _size(cls, v: object) -> object:
+        if isinstance(v, str) and v not in ("viewport", "half", "quarter"):
+            raise ValueError("size must be 'viewport', 'half', 'quarter', a scale or [w, h]")
+        if isinstance(v, float | int) and not isinstance(v, bool) and not 0 < v <= 16:
+            raise ValueError("a size scale must be in (0, 16]")
+        return v
+
+
+class PassSpec(_Strict):
+    type: str
+    params: dict[str, Any] = Field(default_factory=dict)
+    reads: dict[str, str] = Field(default_factory=dict)
+    writes: dict[str, str] = Field(default_factory=dict)
+    when: str | None = None
+    queue: Literal["auto", "graphics", "async_compute"] = "auto"
+
+    @field_validator("reads", "writes")
+    @classmethod
+    def _wiring(cls, v: dict[str, str]) -> dict[str, str]:
+        for slot, res in v.items():
+            base = res[: -len(HISTORY_SUFFIX)] if res.endswith(HISTORY_SUFFIX) else res
+            if not NAME.match(base):
+                raise ValueError(f"'{res}' (slot {slot}) is not a valid resource name")
+        return v
+
+
+class PipelineSpec(_Strict):
+    pipeline: str
+    description: str = ""
+    settings: dict[str, bool | int | float | str] = Field(default_factory=dict)
+    resources: dict[str, ResourceSpec] = Field(default_factory=dict)
+    passes: dict[str, PassSpec]
+    outputs: list[str] = Field(min_length=1)
+
+    @field_validator("passes")
+    @classmethod
+    def _names(cls, v: dict[str, PassSpec]) -> dict[str, PassSpec]:
+        if not v:
+            raise ValueError("a pipeline needs at least one pass")
+        for name in v:
+            if not NAME.match(name):
+                raise ValueError(f"'{name}' is not a valid pass name (letters, digits, _)")
+        return v
+
+
+@dataclass(frozen=True)
+class PipelineDoc:
+    """A validated pipeline file with the line numbers of its elements."""
+
+    spec: PipelineSpec
+    source: YamlSource
+    content_hash: str
+
+    @property
+    def file(self) -> str:
+        return self.source.file
+
+    def error(self, loc: tuple[str | int, ...], message: str) -> GraphError:
+        return self.source.error(loc, message)
+
+
+def _from_source(source: YamlSource) -> PipelineDoc:
+    if not isinstance(source.data, dict):
+        raise GraphError("a pipeline file must be a mapping", file=source.file, line=1)
+    try:
+        spec = PipelineSpec.model_validate(source.data)
+    except ValidationError as exc:
+        errors = []
+        for err in exc.errors():
+            loc = tuple(p for p in err["loc"] if not str(p).startswith("function-"))
+            loc = tuple(p for p in loc if p not in _UNION_TAGS)
+            msg = err["msg"]
+            if err["type"] == "extra_forbidden":
+                msg = f"unknown field '{loc[-1]}'"
+            elif err["type"] == "missing":
+                msg = f"missing required field '{loc[-1]}'"
+            errors.append(source.error(loc, msg))
+        raise GraphErrors(errors) from None
+    digest = hashlib.blake2b(source.text.encode(), digest_size=16).hexdigest()
+    return PipelineDoc(spec, source, digest)
+
+
+def load_pipeline(path: str | Path) -> PipelineDoc:
+    return _from_source(load_yaml_file(path))
+
+
+def parse_pipeline(text: str, file: str = "<string>") -> PipelineDoc:
+    return _from_source(load_yaml(text, file))
+
+
+def split_history(resource: str) -> tuple[str, bool]:
+    if resource.endswith(HISTORY_SUFFIX):
+        return resource[: -len(HISTORY_SUFFIX)], True
+    return resource, False

@@ -1,0 +1,243 @@
+"""What a pass declares about each resource it touches: slots, usages, descriptions.
+
+Pure data. The compiler turns usages into stages, accesses and layouts
+(``himalaya.graph.usage``); the executor turns slots into descriptors and attachments.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import StrEnum
+from typing import Literal
+
+
+class Usage(StrEnum):
+    SAMPLED = "sampled"
+    STORAGE_READ = "storage_read"
+    STORAGE_WRITE = "storage_write"
+    STORAGE_READ_WRITE = "storage_read_write"
+    COLOR_ATTACHMENT = "color_attachment"
+    DEPTH_ATTACHMENT = "depth_attachment"
+    DEPTH_READ = "depth_read"
+    RESOLVE = "resolve"
+    TRANSFER_SRC = "transfer_src"
+    TRANSFER_DST = "transfer_dst"
+    UNIFORM = "uniform"
+    STORAGE_BUFFER_READ = "storage_buffer_read"
+    STORAGE_BUFFER_WRITE = "storage_buffer_write"
+    STORAGE_BUFFER_READ_WRITE = "storage_buffer_read_write"
+    VERTEX = "vertex"
+    INDEX = "index"
+    INDIRECT = "indirect"
+    ACCELERATION_STRUCTURE = "acceleration_structure"
+
+
+IMAGE_USAGES = frozenset(
+    {
+        Usage.SAMPLED,
+        Usage.STORAGE_READ,
+        Usage.STORAGE_WRITE,
+        Usage.STORAGE_READ_WRITE,
+        Usage.COLOR_ATTACHMENT,
+        Usage.DEPTH_ATTACHMENT,
+        Usage.DEPTH_READ,
+        Usage.RESOLVE,
+        Usage.TRANSFER_SRC,
+        Usage.TRANSFER_DST,
+    }
+)
+BUFFER_USAGES = frozenset(
+    {
+        Usage.UNIFORM,
+        Usage.STORAGE_BUFFER_READ,
+        Usage.STORAGE_BUFFER_WRITE,
+        Usage.STORAGE_BUFFER_READ_WRITE,
+        Usage.VERTEX,
+        Usage.INDEX,
+        Usage.INDIRECT,
+        Usage.TRANSFER_SRC,
+        Usage.TRANSFER_DST,
+        Usage.ACCELERATION_STRUCTURE,
+    }
+)
+WRITING_USAGES = frozenset(
+    {
+        Usage.STORAGE_WRITE,
+        Usage.STORAGE_READ_WRITE,
+        Usage.COLOR_ATTACHMENT,
+        Usage.DEPTH_ATTACHMENT,
+        Usage.RESOLVE,
+        Usage.TRANSFER_DST,
+        Usage.STORAGE_BUFFER_WRITE,
+        Usage.STORAGE_BUFFER_READ_WRITE,
+    }
+)
+# Usages that the executor binds through the pass's push-descriptor set, in slot order.
+DESCRIPTOR_KIND: dict[Usage, str] = {
+    Usage.SAMPLED: "sampled",
+    Usage.STORAGE_READ: "storage_image",
+    Usage.STORAGE_WRITE: "storage_image",
+    Usage.STORAGE_READ_WRITE: "storage_image",
+    Usage.UNIFORM: "uniform_buffer",
+    Usage.STORAGE_BUFFER_READ: "storage_buffer",
+    Usage.STORAGE_BUFFER_WRITE: "storage_buffer",
+    Usage.STORAGE_BUFFER_READ_WRITE: "storage_buffer",
+    Usage.ACCELERATION_STRUCTURE: "acceleration_structure",
+}
+
+
+@dataclass(frozen=True)
+class Size:
+    """An image size: relative to the viewport (``scale``) or absolute (``width``/``height``)."""
+
+    scale: float | None = 1.0
+    width: int | None = None
+    height: int | None = None
+
+    @staticmethod
+    def relative(scale: float = 1.0) -> Size:
+        return Size(scale=scale)
+
+    @staticmethod
+    def absolute(width: int, height: int) -> Size:
+        return Size(scale=None, width=width, height=height)
+
+    @property
+    def is_relative(self) -> bool:
+        return self.scale is not None
+
+    def resolve(self, viewport: tuple[int, int]) -> tuple[int, int]:
+        if self.scale is not None:
+            w, h = viewport
+            return (max(1, round(w * self.scale)), max(1, round(h * self.scale)))
+        assert self.width is not None and self.height is not None
+        return (self.width, self.height)
+
+    def describe(self) -> str:
+        if self.scale is not None:
+            return "viewport" if self.scale == 1.0 else f"viewport*{self.scale:g}"
+        return f"{self.width}x{self.height}"
+
+
+@dataclass(frozen=True)
+class ImageDesc:
+    format: str
+    size: Size = Size()
+    samples: int = 1
+    layers: int = 1
+    mips: int = 1
+
+
+@dataclass(frozen=True)
+class BufferDesc:
+    """A buffer; ``size`` in bytes, or ``bytes_per_pixel`` of the viewport when relative."""
+
+    size: int = 0
+    bytes_per_pixel: int = 0
+
+    @property
+    def is_relative(self) -> bool:
+        return self.bytes_per_pixel > 0
+
+    def resolve(self, viewport: tuple[int, int]) -> int:
+        if self.bytes_per_pixel:
+            return viewport[0] * viewport[1] * self.bytes_per_pixel
+        return self.size
+
+
+LoadOp = Literal["clear", "load", "dont_care"]
+
+
+@dataclass(frozen=True)
+class Slot:
+    """One resource a pass reads and/or writes.
+
+    ``image``/``buffer`` describe what a writing slot creates; a reading slot may restrict
+    the formats it accepts. ``history`` marks a read of the previous frame's contents.
+    For attachments, ``load`` says what happens to the old contents and ``clear`` the value.
+    ``resolve_of`` names the multisampled attachment slot that a RESOLVE slot resolves.
+    """
+
+    name: str
+    usage: Usage
+    image: ImageDesc | None = None
+    buffer: BufferDesc | None = None
+    formats: tuple[str, ...] | None = None
+    history: bool = False
+    optional: bool = False
+    sampler: str = "linear_clamp"
+    load: LoadOp = "clear"
+    clear: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    resolve_of: str | None = None
+    stages: tuple[str, ...] | None = None
+
+    @property
+    def writes(self) -> bool:
+        if self.usage in (Usage.COLOR_ATTACHMENT, Usage.DEPTH_ATTACHMENT):
+            return True
+        return self.usage in WRITING_USAGES
+
+    @property
+    def reads(self) -> bool:
+        if self.usage in (Usage.COLOR_ATTACHMENT, Usage.DEPTH_ATTACHMENT):
+            return self.load == "load"
+        if self.usage in (Usage.STORAGE_WRITE, Usage.STORAGE_BUFFER_WRITE, Usage.RESOLVE):
+            return False
+        return self.usage is not Usage.TRANSFER_DST
+
+    @property
+    def resource_type(self) -> Literal["image", "buffer", "any"]:
+        """What kind of resource the slot can be wired to (transfers take either)."""
+        if self.buffer is not None or self.usage not in IMAGE_USAGES:
+            return "buffer"
+        if self.image is not None or self.usage not in BUFFER_USAGES:
+            return "image"
+        return "any"
+
+    @property
+    def descriptor_kind(self) -> str | None:
+        return DESCRIPTOR_KIND.get(self.usage)
+
+
+# Small constructors so pass declarations read like sentences.
+def sampled(name: str, **kw: object) -> Slot:
+    return Slot(name, Usage.SAMPLED, **kw)  # type: ignore[arg-type]
+
+
+def storage_read(name: str, **kw: object) -> Slot:
+    return Slot(name, Usage.STORAGE_READ, **kw)  # type: ignore[arg-type]
+
+
+def storage_write(name: str, image: ImageDesc | None = None, **kw: object) -> Slot:
+    return Slot(name, Usage.STORAGE_WRITE, image=image, **kw)  # type: ignore[arg-type]
+
+
+def storage_read_write(name: str, image: ImageDesc | None = None, **kw: object) -> Slot:
+    return Slot(name, Usage.STORAGE_READ_WRITE, image=image, **kw)  # type: ignore[arg-type]
+
+
+def color_attachment(name: str, image: ImageDesc | None = None, **kw: object) -> Slot:
+    return Slot(name, Usage.COLOR_ATTACHMENT, image=image, **kw)  # type: ignore[arg-type]
+
+
+def depth_attachment(name: str, image: ImageDesc | None = None, **kw: object) -> Slot:
+    return Slot(name, Usage.DEPTH_ATTACHMENT, image=image, **kw)  # type: ignore[arg-type]
+
+
+def depth_read(name: str, **kw: object) -> Slot:
+    return Slot(name, Usage.DEPTH_READ, **kw)  # type: ignore[arg-type]
+
+
+def resolve(name: str, of: str, image: ImageDesc | None = None, **kw: object) -> Slot:
+    return Slot(name, Usage.RESOLVE, image=image, resolve_of=of, **kw)  # type: ignore[arg-type]
+
+
+def buffer_read(name: str, usage: Usage = Usage.STORAGE_BUFFER_READ, **kw: object) -> Slot:
+    return Slot(name, usage, **kw)  # type: ignore[arg-type]
+
+
+def buffer_write(
+    name: str, buffer: BufferDesc | None = None, usage: Usage = Usage.STORAGE_BUFFER_WRITE,
+    **kw: object,
+) -> Slot:
+    return Slot(name, usage, buffer=buffer, **kw)  # type: ignore[arg-type]

@@ -1,0 +1,121 @@
+"""The compiler's working state: what each phase reads and extends.
+
+Every phase is a function ``GraphState -> GraphState``; the state prints itself with
+`describe()` so a phase can be looked at on its own.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING, Any
+
+from himalaya.graph.pass_api import Pass, PassParams
+from himalaya.graph.schema import PipelineDoc
+from himalaya.graph.slots import BufferDesc, ImageDesc, Slot
+
+if TYPE_CHECKING:
+    import ast
+
+    import networkx as nx
+
+    from himalaya.graph.plan import Barrier, Segment
+
+
+@dataclass(frozen=True)
+class CompileOptions:
+    """What the compiler needs besides the pipeline file. No GPU handles."""
+
+    viewport: tuple[int, int] = (1280, 720)
+    features: frozenset[str] = frozenset()
+    async_compute: bool = False  # the device has a compute-only queue family
+    present: bool = False  # the first output is the swapchain image
+    # pass name -> {param: value}, applied over the YAML's params (CLI --set, debug UI)
+    overrides: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    settings: Mapping[str, Any] = field(default_factory=dict)  # over the YAML's settings
+
+
+@dataclass(frozen=True)
+class Use:
+    """One slot of one pass wired to a graph resource."""
+
+    pass_name: str
+    slot: Slot
+    resource: str
+    history: bool
+    loc: tuple[str | int, ...]  # where in the YAML the wiring is, for errors
+
+    @property
+    def writes(self) -> bool:
+        return self.slot.writes and not self.history
+
+    @property
+    def creates(self) -> bool:
+        """Writes without reading the old contents: starts the resource's value."""
+        return self.writes and not self.slot.reads
+
+
+@dataclass(frozen=True)
+class Node:
+    name: str
+    type_name: str
+    cls: type[Pass]
+    params: PassParams
+    uses: tuple[Use, ...]
+    slots: tuple[Slot, ...]  # every declared slot, wired or not, in declaration order
+    index: int  # position in the file
+    when: ast.Expression | None
+    queue_pref: str
+
+    @property
+    def kind(self) -> str:
+        return self.cls.kind
+
+
+@dataclass(frozen=True)
+class ResourceDecl:
+    """A graph resource as the file describes it: created by one pass, maybe overridden."""
+
+    name: str
+    type: str  # "image" | "buffer"
+    image: ImageDesc | None
+    buffer: BufferDesc | None
+    creator: str  # the pass whose slot description was used
+
+
+@dataclass(frozen=True)
+class GraphState:
+    doc: PipelineDoc
+    options: CompileOptions
+    settings: Mapping[str, Any]
+    nodes: tuple[Node, ...] = ()
+    decls: Mapping[str, ResourceDecl] = field(default_factory=dict)
+    culled: Mapping[str, str] = field(default_factory=dict)  # pass -> reason
+    dag: nx.DiGraph | None = None
+    levels: tuple[tuple[str, ...], ...] = ()
+    queues: Mapping[str, str] = field(default_factory=dict)
+    resources: Mapping[str, Any] = field(default_factory=dict)  # name -> plan.Resource
+    barriers: tuple[Barrier, ...] = ()
+    segments: tuple[Segment, ...] = ()
+
+    def with_(self, **changes: Any) -> GraphState:
+        return replace(self, **changes)
+
+    @property
+    def node_map(self) -> dict[str, Node]:
+        return {n.name: n for n in self.nodes}
+
+    def active_nodes(self) -> list[Node]:
+        return [n for n in self.nodes if n.name not in self.culled]
+
+    def describe(self) -> str:
+        lines = [f"pipeline {self.doc.spec.pipeline} ({self.doc.file})"]
+        for n in self.nodes:
+            status = f"culled: {self.culled[n.name]}" if n.name in self.culled else "active"
+            lines.append(f"  pass {n.name} [{n.type_name}] {status}")
+        for i, level in enumerate(self.levels):
+            lines.append(f"  level {i}: {', '.join(level)}")
+        for r in self.resources.values():
+            lines.append(f"  resource {r.name}: {r.kind} {r.format or 'buffer'}")
+        lines.extend(f"  barrier {b.describe()}" for b in self.barriers)
+        return "\n".join(lines)
