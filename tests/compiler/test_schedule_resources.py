@@ -108,7 +108,7 @@ def test_resource_kinds():
         "out2": ("managed", 64, 32),
     }
     assert plan.resource("out").usage == ("STORAGE", "TRANSFER_SRC")
-    assert plan.resource("full").usage == ("SAMPLED", "STORAGE")
+    assert plan.resource("full").usage == ("SAMPLED", "STORAGE", "TRANSFER_SRC")
     assert plan.resource("out").final_layout == "GENERAL"
 
 

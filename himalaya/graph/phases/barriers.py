@@ -102,9 +102,13 @@ def barriers(state: GraphState) -> GraphState:
             _walk(name, steps, end, emitted, concurrent)
             current = [s for s in steps if not s.history]
             final_layout = current[-1].access.layout if current else None
+        # a role enters the frame as the role before it in the cycle left the image
+        history = [s for s in steps if s.history]
+        entry = (steps[-1].access.layout, final_layout if history else None)
         out.extend(emitted)
         resources[name] = replace(
-            res, final_layout=final_layout, sharing="concurrent" if concurrent else "exclusive"
+            res, final_layout=final_layout, sharing="concurrent" if concurrent else "exclusive",
+            entry_layouts=entry,
         )
     order = {name: i for i, level in enumerate(state.levels) for name in level}
     out.sort(key=lambda b: (b.level if b.level >= 0 else 1 << 30, b.kind == "release",

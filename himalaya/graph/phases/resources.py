@@ -28,9 +28,8 @@ def resources(state: GraphState) -> GraphState:
         readers = tuple(dict.fromkeys(n.name for n, u in uses if not u.writes))
         if decl.image is not None:
             img = decl.image
-            flags = {IMAGE_USAGE_FLAGS[u.slot.usage] for _, u in uses}
-            if name in state.doc.spec.outputs:
-                flags.add("TRANSFER_SRC")  # outputs can be read back or blitted
+            # any image can be read back (outputs, debug views, tests) or blitted
+            flags = {IMAGE_USAGE_FLAGS[u.slot.usage] for _, u in uses} | {"TRANSFER_SRC"}
             if temporal:
                 flags.add("TRANSFER_DST")  # history is cleared before its first frame
             if name == presented:

@@ -1,0 +1,43 @@
+"""Headless rendering: the Python API that scripts, notebooks and the CLI use."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from himalaya.graph.state import CompileOptions
+
+
+def validation_requested() -> bool:
+    return os.environ.get("HIMALAYA_VALIDATION", "0") not in ("", "0", "false", "no")
+
+
+def render_pipeline(
+    pipeline: str | Path,
+    *,
+    size: tuple[int, int] = (256, 256),
+    frames: int = 1,
+    overrides: Mapping[str, Mapping[str, Any]] | None = None,
+    features: frozenset[str] = frozenset(),
+    output: str | None = None,
+    ctx: Any = None,
+) -> np.ndarray:
+    """Render ``frames`` frames headless and return ``output`` (the first by default)."""
+    from himalaya.graph.executor import Executor
+    from himalaya.rhi.context import Context
+
+    own = ctx is None
+    if own:
+        ctx = Context.create(validation=validation_requested())
+    try:
+        options = CompileOptions(viewport=size, features=features, overrides=overrides or {})
+        with Executor(ctx, pipeline, options) as ex:
+            ex.render(frames)
+            return ex.readback(output)
+    finally:
+        if own:
+            ctx.destroy()

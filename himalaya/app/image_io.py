@@ -1,0 +1,38 @@
+"""Writing rendered images: PNG for display images, .npy for exact floats."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from himalaya.app.errors import UsageError
+
+
+def to_display_uint8(image: np.ndarray) -> np.ndarray:
+    """8-bit images pass through; float images are clamped and sRGB-encoded."""
+    if image.dtype == np.uint8:
+        return image
+    linear = np.clip(np.nan_to_num(image.astype(np.float32), nan=0.0), 0.0, 1.0)
+    srgb = np.where(linear <= 0.0031308, linear * 12.92, 1.055 * linear ** (1 / 2.4) - 0.055)
+    return (srgb * 255.0 + 0.5).astype(np.uint8)
+
+
+def write_image(path: str | Path, image: np.ndarray) -> Path:
+    path = Path(path)
+    suffix = path.suffix.lower()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if suffix == ".npy":
+        np.save(path, image)
+        return path
+    if suffix != ".png":
+        raise UsageError(f"cannot write '{path}': use .png (display image) or .npy (raw values)")
+    from PIL import Image
+
+    pixels = to_display_uint8(image)
+    if pixels.ndim == 3 and pixels.shape[2] >= 3:
+        pixels = pixels[..., :3]  # display images carry no meaningful alpha
+    elif pixels.ndim == 3:
+        pixels = pixels[..., 0]
+    Image.fromarray(np.ascontiguousarray(pixels)).save(path)
+    return path

@@ -1,0 +1,48 @@
+"""Turning command-line arguments into compile options shared by the subcommands."""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Iterable
+from pathlib import Path
+
+from himalaya.app.errors import UsageError
+from himalaya.graph.features import FEATURES
+
+
+def add_scene_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--scene", help="a glTF scene (.gltf/.glb) whose features decide the graph")
+    p.add_argument(
+        "--features",
+        default="",
+        help=f"comma-separated features to add ({', '.join(FEATURES)})",
+    )
+
+
+def scene_features(scene: str | None, extra: str) -> frozenset[str]:
+    found: set[str] = set()
+    if scene:
+        from himalaya.scene.features import SceneFileError, gltf_features
+
+        try:
+            found |= gltf_features(Path(scene))
+        except SceneFileError as exc:
+            raise UsageError(str(exc)) from None
+    for f in (x.strip() for x in extra.split(",")):
+        if not f:
+            continue
+        if f not in FEATURES:
+            raise UsageError(f"unknown feature '{f}' (features: {', '.join(FEATURES)})")
+        found.add(f)
+    return frozenset(found)
+
+
+def parse_overrides(items: Iterable[tuple[str, str, str]]) -> dict[str, dict[str, object]]:
+    """`--set pass.param=value`; values are YAML scalars so types match the file's."""
+    from ruamel.yaml import YAML
+
+    yaml = YAML(typ="safe")
+    out: dict[str, dict[str, object]] = {}
+    for pass_name, param, value in items:
+        out.setdefault(pass_name, {})[param] = yaml.load(value)
+    return out

@@ -1,0 +1,308 @@
+"""The executor: creates what a plan describes, records it once, replays it every frame.
+
+Command buffers are recorded per frame-in-flight slot; with two slots and temporal images
+swapping every frame, slot and temporal parity coincide, so a recorded frame stays valid
+until the plan, a parameter or the viewport changes. Per-frame host work is then a
+GlobalUBO write, a submit and a read of the previous timestamps.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Mapping
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from himalaya.graph.compiler import PlanCache
+from himalaya.graph.executor.pass_context import Recording, Setup
+from himalaya.graph.executor.physical import PhysicalResources
+from himalaya.graph.executor.prepared import (
+    QUEUE_ROLE,
+    PreparedPass,
+    attachment_formats,
+    barrier_batch,
+    prepare_pass,
+    push_kinds,
+)
+from himalaya.graph.executor.submit import FrameSubmitter
+from himalaya.graph.frame_data import GLOBAL_UBO, default_frame_data
+from himalaya.graph.pass_api import Pass
+from himalaya.graph.plan import Plan
+from himalaya.graph.registry import REGISTRY, PassRegistry
+from himalaya.graph.schema import PipelineDoc, load_pipeline
+from himalaya.graph.state import CompileOptions
+from himalaya.rhi import vk
+from himalaya.rhi.bindless import BLACK
+from himalaya.rhi.commands import TimestampPool, readback_buffer, readback_image
+from himalaya.rhi.context import Context
+from himalaya.rhi.resources import Image
+
+log = logging.getLogger(__name__)
+FRAMES_IN_FLIGHT = 2
+PASS_COLORS = {"graphics": (0.4, 0.6, 1.0, 1.0), "compute": (0.4, 1.0, 0.5, 1.0)}
+
+
+class Executor:
+    def __init__(
+        self,
+        ctx: Context,
+        pipeline: PipelineDoc | str | Path,
+        options: CompileOptions | None = None,
+        *,
+        registry: PassRegistry = REGISTRY,
+        cache: PlanCache | None = None,
+    ) -> None:
+        if ctx.frames_in_flight != FRAMES_IN_FLIGHT:
+            raise ValueError(f"the executor needs {FRAMES_IN_FLIGHT} frames in flight")
+        self.ctx = ctx
+        self.doc = pipeline if isinstance(pipeline, PipelineDoc) else load_pipeline(pipeline)
+        options = options or CompileOptions()
+        self.options = replace(
+            options, async_compute=options.async_compute and ctx.caps.async_compute
+        )
+        self.registry = registry
+        self.cache = cache or PlanCache(registry)
+        self.frame = 0  # frames since the last rebuild: the history is valid when > 0
+        self.total_frames = 0
+        self.rebuilds = 0
+        self.frame_data = default_frame_data()
+        self._ubo = [
+            ctx.resources.create_buffer(
+                f"GlobalUBO[{i}]", GLOBAL_UBO.itemsize, vk.VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT,
+                "upload")
+            for i in range(FRAMES_IN_FLIGHT)
+        ]
+        for i, h in enumerate(self._ubo):
+            ctx.descriptors.write_global(i, 0, h)
+        self._ubo_views = [
+            ctx.resources.buffer(h).mapped[: GLOBAL_UBO.itemsize].view(GLOBAL_UBO)
+            for h in self._ubo
+        ]
+        self._passes: dict[str, Pass] = {}
+        self._phys: PhysicalResources | None = None
+        self._submitter: FrameSubmitter | None = None
+        self._timestamps: list[TimestampPool] = []
+        self._last_ms: dict[str, float] = {}
+        self._start = time.perf_counter()
+        self._build()
+
+    # -- public API -----------------------------------------------------------------------
+
+    @property
+    def plan(self) -> Plan:
+        return self._plan
+
+    def render(self, frames: int = 1) -> None:
+        for _ in range(frames):
+            self.render_frame()
+
+    def render_frame(self) -> None:
+        assert self._submitter is not None
+        # Temporal parity restarts at every rebuild (see PhysicalResources._prime), so the
+        # slot counts frames since the rebuild.
+        slot = self.frame % FRAMES_IN_FLIGHT
+        self._submitter.wait_slot(slot)
+        self._collect_timings(slot)
+        now = time.perf_counter() - self._start
+        fd = self.frame_data
+        fd["viewport"] = self._plan.viewport
+        fd["delta_time"] = now - float(fd["time"])
+        fd["time"] = now
+        fd["frame"] = self.total_frames
+        fd["history_frames"] = self.frame
+        self._ubo_views[slot][0] = fd
+        self._submitter.submit(slot)
+        self.frame += 1
+        self.total_frames += 1
+
+    def wait_idle(self) -> None:
+        if self._submitter is not None:
+            self._submitter.wait_all()
+
+    def resize(self, viewport: tuple[int, int]) -> None:
+        if viewport == self.options.viewport:
+            return
+        self.options = replace(self.options, viewport=viewport)
+        self._rebuild()
+
+    def set_params(self, pass_name: str, **values: Any) -> None:
+        """Change a pass's parameters; structural ones recompile the graph."""
+        node = self._state.node_map.get(pass_name)
+        if node is None:
+            raise KeyError(f"no pass '{pass_name}' in {self.doc.file}")
+        merged = {**self.options.overrides.get(pass_name, {}), **values}
+        params = node.cls.Params.model_validate(
+            {**self.doc.spec.passes[pass_name].params, **merged})
+        overrides = {**self.options.overrides, pass_name: merged}
+        structural = set(values) & set(node.cls.Params.structural_fields())
+        self.options = replace(self.options, overrides=overrides)
+        if structural or pass_name not in self._passes:
+            self._rebuild()
+        else:
+            self.wait_idle()
+            self._passes[pass_name].set_params(params)
+            self._record()
+
+    def set_camera(self, **matrices: np.ndarray) -> None:
+        """Camera matrices in row-by-column notation (``view=V, proj=P``); stored transposed
+        because GLSL reads column-major."""
+        for name, value in matrices.items():
+            value = np.asarray(value, np.float32)
+            self.frame_data[name] = value.T if value.ndim == 2 else value
+
+    def readback(self, resource: str | None = None) -> np.ndarray:
+        """The resource as the last rendered frame left it (the first output by default)."""
+        name = resource or self._plan.outputs[0]
+        self.wait_idle()
+        assert self._phys is not None
+        r = self._plan.resource(name)
+        parity = (self.frame - 1) % FRAMES_IN_FLIGHT
+        handle = self._phys[name].handle(parity, False)
+        if r.type == "buffer":
+            return readback_buffer(self.ctx, handle)
+        assert r.final_layout is not None
+        return readback_image(self.ctx, handle, r.final_layout)
+
+    def timings_ms(self) -> dict[str, float]:
+        """GPU milliseconds per pass of the most recent frame whose queries are in."""
+        return dict(self._last_ms)
+
+    def destroy(self) -> None:
+        self._teardown()
+        for h in self._ubo:
+            self.ctx.resources.destroy(h)
+        self._ubo = []
+
+    def __enter__(self) -> Executor:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.destroy()
+
+    # -- building ---------------------------------------------------------------------------
+
+    def _rebuild(self) -> None:
+        self._teardown()
+        self._build()
+
+    def _build(self) -> None:
+        ctx = self.ctx
+        self._state = self.cache.state_for(self.doc, self.options)
+        self._plan = plan = self.cache.get(self.doc, self.options)
+        nodes = self._state.node_map
+        self._phys = PhysicalResources(ctx, plan)
+        default = ctx.resources.image(ctx.descriptors.bindless.defaults[BLACK])
+        self._prepared: list[dict[str, PreparedPass]] = [{} for _ in range(FRAMES_IN_FLIGHT)]
+        for planned in plan.passes:
+            node = nodes[planned.name]
+            slots = {s.name: s for s in node.slots}
+            params = node.cls.Params.model_validate(
+                {**self.doc.spec.passes[node.name].params,
+                 **self.options.overrides.get(node.name, {})})
+            instance = self._passes.get(planned.name)
+            if instance is None or type(instance) is not node.cls:
+                instance = node.cls(node.name, params, self._state.settings)
+                colors, depth, samples = attachment_formats(planned, slots, plan)
+                instance.setup(Setup(ctx, push_kinds(planned), colors, depth, samples))
+                self._passes[planned.name] = instance
+            else:
+                instance.set_params(params)
+            for parity in range(FRAMES_IN_FLIGHT):
+                self._prepared[parity][planned.name] = prepare_pass(
+                    ctx, planned, slots, self._phys, parity, default)
+        for stale in set(self._passes) - {p.name for p in plan.passes}:
+            del self._passes[stale]
+        self._batches = {}
+        for parity in range(FRAMES_IN_FLIGHT):
+            groups: dict[tuple[int, str, str], list] = {}
+            for b in plan.barriers:
+                where = "after" if b.kind == "release" else "before"
+                groups.setdefault((b.level, b.queue, where), []).append(b)
+            for key, items in groups.items():
+                self._batches[(*key, parity)] = barrier_batch(ctx, items, self._phys, parity)
+        self._timestamps = [TimestampPool(ctx, 2 * max(1, len(plan.passes)))
+                            for _ in range(FRAMES_IN_FLIGHT)]
+        self._submitter = FrameSubmitter(ctx, plan, FRAMES_IN_FLIGHT)
+        self._record()
+        self.frame = 0
+        self.rebuilds += 1
+        log.info("built plan %s: %d passes, %d barriers, %d resources", plan.pipeline,
+                 len(plan.passes), len(plan.barriers), len(plan.resources))
+
+    def _record(self) -> None:
+        assert self._submitter is not None
+        plan = self._plan
+        order = {p.name: p.order for p in plan.passes}
+        last_graphics = max(
+            (s.index for s in plan.segments if s.queue == "graphics"), default=-1)
+        for slot in range(FRAMES_IN_FLIGHT):
+            for seg in plan.segments:
+                cmd = self._submitter.begin(seg.index, slot)
+                ts = self._timestamps[slot]
+                for p in seg.passes:
+                    ts.reset(cmd, 2 * order[p], 2)
+                for level in seg.levels:
+                    self._batch(cmd, level, seg.queue, "before", slot)
+                    for name in plan.levels[level]:
+                        if self._submitter.queue_of(name) == seg.queue:
+                            self._record_pass(cmd, name, slot, ts, order[name])
+                    self._batch(cmd, level, seg.queue, "after", slot)
+                if seg.index == last_graphics:
+                    self._batch(cmd, -1, "graphics", "before", slot)
+                self._submitter.end(seg.index, slot)
+
+    def _batch(self, cmd: Any, level: int, queue: str, where: str, slot: int) -> None:
+        batch = self._batches.get((level, queue, where, slot))
+        if batch is not None:
+            batch.record(cmd)
+
+    def _record_pass(self, cmd: Any, name: str, slot: int, ts: TimestampPool, index: int) -> None:
+        prepared = self._prepared[slot][name]
+        planned = prepared.planned
+        self.ctx.commands.begin_label(cmd, name, PASS_COLORS.get(planned.kind, (1, 1, 1, 1)))
+        ts.write(cmd, 2 * index, "ALL_COMMANDS")
+        if prepared.scope is not None:
+            prepared.scope.begin(cmd)
+        self._passes[name].record(
+            Recording(self.ctx, cmd, slot, prepared.writer, prepared.extents))
+        if prepared.scope is not None:
+            prepared.scope.end(cmd)
+        ts.write(cmd, 2 * index + 1, "ALL_COMMANDS")
+        self.ctx.commands.end_label(cmd)
+
+    def _collect_timings(self, slot: int) -> None:
+        if self.frame < FRAMES_IN_FLIGHT or not self._timestamps:
+            return
+        ms = self._timestamps[slot].results_ms()
+        for p in self._plan.passes:
+            value = float(ms[p.order])
+            if not np.isnan(value):
+                self._last_ms[p.name] = value
+
+    def _teardown(self) -> None:
+        self.wait_idle()
+        if self._submitter is not None:
+            self._submitter.destroy()
+            self._submitter = None
+        for ts in self._timestamps:
+            ts.destroy()
+        self._timestamps = []
+        if self._phys is not None:
+            self._phys.destroy()
+            self._phys = None
+
+    def image(self, resource: str, history: bool = False) -> Image:
+        """The device image behind a graph resource for the last frame (debug views)."""
+        assert self._phys is not None
+        parity = (self.frame - 1) % FRAMES_IN_FLIGHT
+        return self.ctx.resources.image(self._phys[resource].handle(parity, history))
+
+    def queue_family(self, role: str) -> int:
+        return self.ctx.queues[QUEUE_ROLE[role]].family
+
+    def params(self, pass_name: str) -> Mapping[str, Any]:
+        return self._passes[pass_name].params.model_dump()

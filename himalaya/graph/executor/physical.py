@@ -1,0 +1,126 @@
+"""The images and buffers a plan describes, created on the device.
+
+A temporal resource has two images that swap roles every frame: on a frame of parity p
+the current image is ``images[p]`` and the history is ``images[1 - p]``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from himalaya.graph.plan import Plan, Resource
+from himalaya.rhi import vk
+from himalaya.rhi.barriers import BarrierBatch, ImageBarrier
+from himalaya.rhi.context import Context
+from himalaya.rhi.desc import ImageDesc
+from himalaya.rhi.handles import BufferHandle, ImageHandle
+
+
+def _flags(prefix: str, names: tuple[str, ...]) -> int:
+    out = 0
+    for n in names:
+        out |= getattr(vk, f"{prefix}{n}_BIT")
+    return out
+
+
+@dataclass
+class PhysicalResource:
+    plan: Resource
+    handles: tuple[ImageHandle | BufferHandle, ...]
+
+    def handle(self, parity: int, history: bool) -> ImageHandle | BufferHandle:
+        if len(self.handles) == 1:
+            return self.handles[0]
+        return self.handles[1 - parity if history else parity]
+
+
+class PhysicalResources:
+    def __init__(self, ctx: Context, plan: Plan) -> None:
+        self.ctx = ctx
+        self.by_name: dict[str, PhysicalResource] = {}
+        for r in plan.resources:
+            if r.kind == "imported":
+                continue
+            count = 2 if r.kind == "temporal" else 1
+            handles: list[ImageHandle | BufferHandle] = []
+            for i in range(count):
+                name = f"{r.name}[{i}]" if count > 1 else r.name
+                if r.type == "image":
+                    assert r.format is not None
+                    desc = ImageDesc(
+                        r.format, r.width, r.height, mips=r.mips, layers=r.layers,
+                        samples=r.samples, usage=_flags("VK_IMAGE_USAGE_", r.usage),
+                    )
+                    handles.append(ctx.resources.create_image(name, desc))
+                else:
+                    usage = _flags("VK_BUFFER_USAGE_", r.usage)
+                    handles.append(ctx.resources.create_buffer(name, r.bytes, usage, "device"))
+            self.by_name[r.name] = PhysicalResource(r, tuple(handles))
+        self._prime(plan)
+
+    def __getitem__(self, name: str) -> PhysicalResource:
+        return self.by_name[name]
+
+    def _prime(self, plan: Plan) -> None:
+        """Put every image where frame 0 expects it, clearing temporal ones.
+
+        The plan's barriers describe a frame in steady state: each image enters a frame in
+        the layout its role had at the end of the previous one (``entry_layouts``).
+        Before the first frame the images are UNDEFINED, and a history must read as zero.
+        """
+        jobs = []
+        for phys in self.by_name.values():
+            r = phys.plan
+            if r.type != "image":
+                continue
+            temporal = r.kind == "temporal"
+            for history in ((False, True) if temporal else (False,)):
+                layout = r.entry_layouts[1 if history else 0]
+                if temporal or layout not in (None, "UNDEFINED"):
+                    # frame 0 has parity 0
+                    jobs.append((self.ctx.resources.get(phys.handle(0, history)), temporal,
+                                 layout))
+        if not jobs:
+            return
+
+        def record(cmd) -> None:
+            to_dst = [ImageBarrier(img.vk, img.aspect, "NONE", "NONE", "CLEAR", "TRANSFER_WRITE",
+                                   "UNDEFINED", "TRANSFER_DST_OPTIMAL")
+                      for img, clear, _ in jobs if clear]
+            BarrierBatch(to_dst).record(cmd)
+            for img, clear, _ in jobs:
+                if clear:
+                    _clear(cmd, img)
+            after = []
+            for img, clear, layout in jobs:
+                old = "TRANSFER_DST_OPTIMAL" if clear else "UNDEFINED"
+                new = layout if layout not in (None, "UNDEFINED") else old
+                if new != old:
+                    after.append(ImageBarrier(img.vk, img.aspect, "CLEAR" if clear else "NONE",
+                                              "TRANSFER_WRITE" if clear else "NONE",
+                                              "ALL_COMMANDS", ["MEMORY_READ", "MEMORY_WRITE"],
+                                              old, new))
+            BarrierBatch(after).record(cmd)
+
+        self.ctx.commands.immediate(record)
+
+    def destroy(self) -> None:
+        for phys in self.by_name.values():
+            for h in phys.handles:
+                self.ctx.resources.destroy(h)
+        self.by_name.clear()
+
+
+def _clear(cmd, image) -> None:
+    rng = vk.VkImageSubresourceRange(
+        aspectMask=image.aspect, baseMipLevel=0, levelCount=vk.VK_REMAINING_MIP_LEVELS,
+        baseArrayLayer=0, layerCount=vk.VK_REMAINING_ARRAY_LAYERS,
+    )
+    if image.aspect & vk.VK_IMAGE_ASPECT_DEPTH_BIT:
+        value = vk.VkClearDepthStencilValue(depth=0.0, stencil=0)
+        vk.vkCmdClearDepthStencilImage(cmd, image.vk, vk.VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
+                                       value, 1, [rng])
+    else:
+        value = vk.VkClearColorValue(float32=[0.0, 0.0, 0.0, 0.0])
+        vk.vkCmdClearColorImage(cmd, image.vk, vk.VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
+                                value, 1, [rng])

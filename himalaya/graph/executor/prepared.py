@@ -1,0 +1,129 @@
+"""Everything one compiled plan needs at record time, built once per plan and parity:
+push-descriptor writers, dynamic-rendering scopes and barrier batches."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from himalaya.graph.executor.physical import PhysicalResources
+from himalaya.graph.plan import Barrier, Plan, PlannedPass
+from himalaya.graph.slots import Slot, Usage
+from himalaya.rhi.barriers import BarrierBatch, BufferBarrier, ImageBarrier
+from himalaya.rhi.context import Context
+from himalaya.rhi.descriptors import PushDescriptorWriter
+from himalaya.rhi.rendering import ColorAttachment, DepthAttachment, RenderingScope
+from himalaya.rhi.resources import Image
+
+QUEUE_ROLE = {"graphics": "graphics", "async_compute": "compute"}
+
+
+@dataclass
+class PreparedPass:
+    planned: PlannedPass
+    slots: dict[str, Slot]
+    writer: PushDescriptorWriter
+    scope: RenderingScope | None
+    extents: dict[str, tuple[int, int]]
+
+
+def push_kinds(planned: PlannedPass) -> tuple[str, ...]:
+    return tuple(s.descriptor for s in planned.slots if s.descriptor)
+
+
+def prepare_pass(
+    ctx: Context,
+    planned: PlannedPass,
+    slots: dict[str, Slot],
+    phys: PhysicalResources,
+    parity: int,
+    default_image: Image,
+) -> PreparedPass:
+    writer = PushDescriptorWriter(ctx, push_kinds(planned))
+    extents: dict[str, tuple[int, int]] = {}
+    views: dict[str, Image] = {}
+    for ps in planned.slots:
+        slot = slots[ps.slot]
+        obj: Any = default_image
+        if ps.resource is not None:
+            obj = ctx.resources.get(phys[ps.resource].handle(parity, ps.history))
+            if isinstance(obj, Image):
+                extents[ps.slot] = (obj.desc.width, obj.desc.height)
+                views[ps.slot] = obj
+        if ps.binding is not None:
+            writer.update(ps.binding, obj, sampler=slot.sampler)
+    scope = None
+    if planned.kind == "graphics":
+        scope = _scope(planned, slots, views)
+    return PreparedPass(planned, slots, writer, scope, extents)
+
+
+def _scope(planned: PlannedPass, slots: dict[str, Slot], views: dict[str, Image]) -> RenderingScope:
+    resolves = {
+        slots[s.slot].resolve_of: views[s.slot]
+        for s in planned.slots
+        if slots[s.slot].usage is Usage.RESOLVE and s.slot in views
+    }
+    colors, depth, extent, layers = [], None, None, 1
+    for ps in planned.slots:
+        slot = slots[ps.slot]
+        img = views.get(ps.slot)
+        if img is None or slot.usage not in (Usage.COLOR_ATTACHMENT, Usage.DEPTH_ATTACHMENT,
+                                             Usage.DEPTH_READ):
+            continue
+        extent = extent or (img.desc.width, img.desc.height)
+        layers = img.desc.layers
+        if slot.usage is Usage.COLOR_ATTACHMENT:
+            target = resolves.get(slot.name)
+            colors.append(ColorAttachment(
+                img.view, load=slot.load, clear=slot.clear,
+                resolve_view=target.view if target is not None else None))
+        elif slot.usage is Usage.DEPTH_ATTACHMENT:
+            depth = DepthAttachment(img.view, load=slot.load, clear=slot.clear[0])
+        else:
+            depth = DepthAttachment(img.view, load="load", store="store",
+                                    layout="DEPTH_READ_ONLY_OPTIMAL")
+    if extent is None:
+        raise ValueError(f"graphics pass '{planned.name}' has no attachment wired")
+    return RenderingScope(extent[0], extent[1], colors, depth, layers=layers)
+
+
+def attachment_formats(
+    planned: PlannedPass, slots: dict[str, Slot], plan: Plan
+) -> tuple[tuple[str, ...], str | None, int]:
+    colors, depth, samples = [], None, 1
+    for ps in planned.slots:
+        if ps.resource is None:
+            continue
+        slot = slots[ps.slot]
+        r = plan.resource(ps.resource)
+        if slot.usage is Usage.COLOR_ATTACHMENT:
+            assert r.format is not None
+            colors.append(r.format)
+            samples = r.samples
+        elif slot.usage in (Usage.DEPTH_ATTACHMENT, Usage.DEPTH_READ):
+            depth = r.format
+            samples = r.samples
+    return tuple(colors), depth, samples
+
+
+def barrier_batch(
+    ctx: Context, barriers: list[Barrier], phys: PhysicalResources, parity: int
+) -> BarrierBatch:
+    images, buffers = [], []
+    for b in barriers:
+        src_q = dst_q = None
+        if b.kind != "barrier":
+            src_q = ctx.queues[QUEUE_ROLE[b.src_queue or "graphics"]].family
+            dst_q = ctx.queues[QUEUE_ROLE[b.dst_queue or "graphics"]].family
+        obj = ctx.resources.get(phys[b.resource].handle(parity, b.history))
+        queues = {} if src_q is None else {"src_queue": src_q, "dst_queue": dst_q}
+        stages = (b.src_stage.split("|"), b.src_access.split("|"),
+                  b.dst_stage.split("|"), b.dst_access.split("|"))
+        if isinstance(obj, Image):
+            assert b.old_layout is not None and b.new_layout is not None
+            images.append(ImageBarrier(obj.vk, obj.aspect, *stages, b.old_layout, b.new_layout,
+                                       **queues))
+        else:
+            buffers.append(BufferBarrier(obj.vk, *stages, **queues))
+    return BarrierBatch(images, buffers)

@@ -1,0 +1,145 @@
+"""Command buffers per (segment, frame slot) and the frame's queue submissions.
+
+The graphics queue signals the context's timeline (so deferred destroys and staging are
+reclaimed); an async compute queue has a timeline of its own. A segment waits for the
+segments of other queues it depends on; the first segment of each queue in a frame also
+waits for the other queues' last work of the previous frame, so frames never overlap
+across queues (the plan's cross-frame barriers assume one frame after another).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from himalaya.graph.executor.prepared import QUEUE_ROLE
+from himalaya.graph.plan import Plan
+from himalaya.rhi import vk
+from himalaya.rhi.context import Context
+from himalaya.rhi.sync import Timeline
+
+
+class FrameSubmitter:
+    def __init__(self, ctx: Context, plan: Plan, slots: int) -> None:
+        self.ctx = ctx
+        self.plan = plan
+        self.slots = slots
+        self._queue_of = {p.name: p.queue for p in plan.passes}
+        queues = sorted({s.queue for s in plan.segments})
+        self.timelines: dict[str, Timeline] = {"graphics": ctx.timeline}
+        self._own: list[Timeline] = []
+        for q in queues:
+            if q not in self.timelines:
+                t = Timeline(ctx.device, f"himalaya.{q}", ctx.debug)
+                self.timelines[q] = t
+                self._own.append(t)
+        self.cmds: dict[tuple[int, int], Any] = {}
+        for seg in plan.segments:
+            buffers = ctx.commands.allocate(QUEUE_ROLE[seg.queue], slots)
+            for slot in range(slots):
+                self.cmds[(seg.index, slot)] = buffers[slot]
+        self._begin = vk.ffi.new("VkCommandBufferBeginInfo*")
+        self._begin.sType = vk.VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO
+        self._first_on_queue = {}
+        self._last_on_queue = {}
+        for seg in plan.segments:
+            self._first_on_queue.setdefault(seg.queue, seg.index)
+            self._last_on_queue[seg.queue] = seg.index
+        self._build_submits()
+        # per slot: (timeline, value) pairs the slot's last frame signals
+        self.pending: list[list[tuple[Timeline, int]]] = [[] for _ in range(slots)]
+        self._last_values: dict[str, int] = {}
+
+    def queue_of(self, pass_name: str) -> str:
+        return self._queue_of[pass_name]
+
+    # -- recording --------------------------------------------------------------------------
+
+    def begin(self, segment: int, slot: int) -> Any:
+        cmd = self.cmds[(segment, slot)]
+        vk.check(vk.lib.vkResetCommandBuffer(cmd, 0), "vkResetCommandBuffer")
+        vk.check(vk.lib.vkBeginCommandBuffer(cmd, self._begin), "vkBeginCommandBuffer")
+        return cmd
+
+    def end(self, segment: int, slot: int) -> None:
+        vk.check(vk.lib.vkEndCommandBuffer(self.cmds[(segment, slot)]), "vkEndCommandBuffer")
+
+    # -- submitting ---------------------------------------------------------------------------
+
+    def _build_submits(self) -> None:
+        ffi = vk.ffi
+        self._submits: dict[tuple[int, int], tuple[Any, Any, Any, list[tuple[str, int]]]] = {}
+        queues = {s.queue for s in self.plan.segments}
+        for seg in self.plan.segments:
+            # (queue, segment index or -1 for "last segment of previous frame")
+            waits = [(w.queue, w.segment) for w in seg.waits]
+            if self._first_on_queue[seg.queue] == seg.index:
+                waits += [(q, -1) for q in sorted(queues) if q != seg.queue]
+            for slot in range(self.slots):
+                cmd_info = ffi.new("VkCommandBufferSubmitInfo*")
+                cmd_info.sType = vk.VK_STRUCTURE_TYPE_COMMAND_BUFFER_SUBMIT_INFO
+                cmd_info.commandBuffer = self.cmds[(seg.index, slot)]
+                wait_infos = ffi.new("VkSemaphoreSubmitInfo[]", max(1, len(waits)))
+                for i, (q, _) in enumerate(waits):
+                    w = wait_infos[i]
+                    w.sType = vk.VK_STRUCTURE_TYPE_SEMAPHORE_SUBMIT_INFO
+                    w.semaphore = self.timelines[q].semaphore
+                    w.stageMask = vk.VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT
+                signal = ffi.new("VkSemaphoreSubmitInfo*")
+                signal.sType = vk.VK_STRUCTURE_TYPE_SEMAPHORE_SUBMIT_INFO
+                signal.semaphore = self.timelines[seg.queue].semaphore
+                signal.stageMask = vk.VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT
+                info = ffi.new("VkSubmitInfo2*")
+                info.sType = vk.VK_STRUCTURE_TYPE_SUBMIT_INFO_2
+                info.commandBufferInfoCount = 1
+                info.pCommandBufferInfos = cmd_info
+                info.waitSemaphoreInfoCount = len(waits)
+                info.pWaitSemaphoreInfos = wait_infos if waits else ffi.NULL
+                info.signalSemaphoreInfoCount = 1
+                info.pSignalSemaphoreInfos = signal
+                self._submits[(seg.index, slot)] = (info, (cmd_info, wait_infos), signal, waits)
+
+    def submit(self, slot: int) -> None:
+        values: dict[int, int] = {}
+        pending = []
+        for seg in self.plan.segments:
+            info, _, signal, waits = self._submits[(seg.index, slot)]
+            wait_infos = info.pWaitSemaphoreInfos
+            for i, (q, target) in enumerate(waits):
+                value = values.get(target) if target >= 0 else self._last_values.get(q)
+                # nothing to wait for on the very first frame: wait on a reached value
+                wait_infos[i].value = value if value is not None else 0
+            timeline = self.timelines[seg.queue]
+            value = timeline.next()
+            signal.value = value
+            values[seg.index] = value
+            queue = self.ctx.queues[QUEUE_ROLE[seg.queue]].handle
+            vk.check(vk.lib.vkQueueSubmit2(queue, 1, info, vk.ffi.NULL), "vkQueueSubmit2")
+            if self._last_on_queue[seg.queue] == seg.index:
+                pending.append((timeline, value))
+                self._last_values[seg.queue] = value
+        self.pending[slot] = pending
+        for hook in self.ctx.commands.on_submit:
+            hook(self.ctx.timeline.value)
+
+    def wait_slot(self, slot: int) -> None:
+        for timeline, value in self.pending[slot]:
+            timeline.wait(value)
+        self.pending[slot] = []
+        if self.ctx.resources is not None:
+            self.ctx.resources.collect()
+
+    def wait_all(self) -> None:
+        for slot in range(self.slots):
+            self.wait_slot(slot)
+
+    def destroy(self) -> None:
+        self.wait_all()
+        by_queue: dict[str, list[Any]] = {}
+        for seg in self.plan.segments:
+            for slot in range(self.slots):
+                by_queue.setdefault(QUEUE_ROLE[seg.queue], []).append(self.cmds[(seg.index, slot)])
+        for role, buffers in by_queue.items():
+            self.ctx.commands.free(role, buffers)
+        for t in self._own:
+            t.destroy()
+        self.cmds.clear()

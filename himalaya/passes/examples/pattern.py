@@ -1,0 +1,44 @@
+"""Procedural test images in compute: gradient, checkerboard or per-frame noise."""
+
+from __future__ import annotations
+
+import struct
+from collections.abc import Mapping, Sequence
+from typing import Any, Literal
+
+from himalaya.graph.pass_api import Pass, PassParams, knob
+from himalaya.graph.recording import PassRecording, PassSetup
+from himalaya.graph.registry import register_pass
+from himalaya.graph.slots import ImageDesc, Slot, storage_write
+
+KINDS = {"gradient": 0, "checker": 1, "noise": 2}
+
+
+@register_pass("pattern")
+class Pattern(Pass):
+    kind = "compute"
+
+    class Params(PassParams):
+        kind: Literal["gradient", "checker", "noise"] = knob(
+            "gradient", "gradient left to right, checkerboard, or white noise new each frame")
+        color_a: tuple[float, float, float, float] = knob(
+            (0.0, 0.0, 0.0, 1.0), "first colour (linear)")
+        color_b: tuple[float, float, float, float] = knob(
+            (1.0, 1.0, 1.0, 1.0), "second colour (linear)")
+        cell: int = knob(8, "checker cell size", unit="px", ge=1, le=4096)
+        seed: int = knob(0, "noise seed", ge=0, le=2**31)
+
+    @classmethod
+    def declare(cls, params: PassParams, settings: Mapping[str, Any]) -> Sequence[Slot]:
+        return [storage_write("out", ImageDesc("rgba16f"))]
+
+    def setup(self, setup: PassSetup) -> None:
+        self.pipeline = setup.compute("examples/pattern.comp", push_constant_size=44)
+
+    def record(self, rec: PassRecording) -> None:
+        p = self.params
+        assert isinstance(p, Pattern.Params)
+        data = struct.pack("<8f3I", *p.color_a, *p.color_b, KINDS[p.kind], p.cell, p.seed)
+        rec.bind(self.pipeline)
+        rec.push_constants(self.pipeline, data)
+        rec.dispatch_image("out", local=(8, 8))

@@ -1,0 +1,40 @@
+"""A hard-coded RGB triangle drawn into an HDR color attachment."""
+
+from __future__ import annotations
+
+import struct
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from himalaya.graph.pass_api import Pass, PassParams, knob
+from himalaya.graph.recording import PassRecording, PassSetup
+from himalaya.graph.registry import register_pass
+from himalaya.graph.slots import ImageDesc, Slot, color_attachment
+
+
+@register_pass("triangle")
+class Triangle(Pass):
+    kind = "graphics"
+
+    class Params(PassParams):
+        intensity: float = knob(1.0, "radiance of the vertex colours", unit="W/(sr·m²)",
+                                ge=0.0, le=1e4)
+        background: tuple[float, float, float] = knob(
+            (0.0, 0.0, 0.0), "clear colour (linear radiance)")
+
+    @classmethod
+    def declare(cls, params: PassParams, settings: Mapping[str, Any]) -> Sequence[Slot]:
+        assert isinstance(params, Triangle.Params)
+        return [color_attachment("color", ImageDesc("rgba16f"), clear=(*params.background, 1.0))]
+
+    def setup(self, setup: PassSetup) -> None:
+        self.pipeline = setup.graphics(
+            "examples/triangle.vert", "examples/triangle.frag", push_constant_size=4, cull="none"
+        )
+
+    def record(self, rec: PassRecording) -> None:
+        p = self.params
+        assert isinstance(p, Triangle.Params)
+        rec.bind(self.pipeline)
+        rec.push_constants(self.pipeline, struct.pack("<f", p.intensity))
+        rec.draw(3)

@@ -1,0 +1,320 @@
+"""Synchronous uploads and readbacks of images and buffers.
+
+Each call records its own synchronization2 barriers (conservative on the far side:
+ALL_COMMANDS / MEMORY_READ|WRITE, since the caller's previous and next uses are
+unknown), submits through ``ctx.commands.immediate`` and waits.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from himalaya.rhi import vk
+from himalaya.rhi.barriers import BarrierBatch, BufferBarrier, ImageBarrier
+from himalaya.rhi.formats import format_info
+from himalaya.rhi.handles import BufferHandle, ImageHandle
+from himalaya.rhi.resources import Buffer, Image
+
+if TYPE_CHECKING:
+    from himalaya.rhi.context import Context
+
+_ANY_STAGE = "ALL_COMMANDS"
+_ANY_READ_WRITE = ("MEMORY_READ", "MEMORY_WRITE")
+
+
+def _image(ctx: Context, image: ImageHandle | Image) -> Image:
+    return image if isinstance(image, Image) else ctx.resources.image(image)
+
+
+def _buffer(ctx: Context, buffer: BufferHandle | Buffer) -> Buffer:
+    return buffer if isinstance(buffer, Buffer) else ctx.resources.buffer(buffer)
+
+
+def _copy_region(image: Image, mip: int, layer: int, layers: int, buffer_offset: int) -> Any:
+    w, h, d = image.desc.mip_size(mip)
+    region = vk.ffi.new("VkBufferImageCopy*")
+    region.bufferOffset = buffer_offset
+    sub = region.imageSubresource
+    sub.aspectMask = image.aspect
+    sub.mipLevel = mip
+    sub.baseArrayLayer = layer
+    sub.layerCount = layers
+    region.imageExtent.width = w
+    region.imageExtent.height = h
+    region.imageExtent.depth = d
+    return region
+
+
+def readback_image(
+    ctx: Context, handle: ImageHandle | Image, layout: str, mip: int = 0, layer: int = 0
+) -> np.ndarray:
+    """Copy one mip of one layer to the host as (h, w, channels); float16 becomes float32.
+
+    The image is in ``layout`` before the call and is left in it afterwards.
+    """
+    image = _image(ctx, handle)
+    if vk.layout(layout) == vk.VK_IMAGE_LAYOUT_UNDEFINED:
+        raise ValueError(
+            f"cannot read back '{image.name}' from layout UNDEFINED: its contents are undefined"
+        )
+    info = format_info(image.desc.format)
+    w, h, d = image.desc.mip_size(mip)
+    nbytes = w * h * d * info.bytes_per_texel
+    staging = ctx.resources.create_buffer(
+        f"readback:{image.name}", nbytes, vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT, "readback"
+    )
+    try:
+        buf = ctx.resources.buffer(staging)
+        sub = {"base_mip": mip, "mip_count": 1, "base_layer": layer, "layer_count": 1}
+        before = BarrierBatch(
+            images=[
+                ImageBarrier(
+                    image.vk,
+                    image.aspect,
+                    _ANY_STAGE,
+                    "MEMORY_WRITE",
+                    "COPY",
+                    "TRANSFER_READ",
+                    layout,
+                    "TRANSFER_SRC_OPTIMAL",
+                    **sub,
+                )
+            ]
+        )
+        after = BarrierBatch(
+            images=[
+                ImageBarrier(
+                    image.vk,
+                    image.aspect,
+                    "COPY",
+                    "TRANSFER_READ",
+                    _ANY_STAGE,
+                    _ANY_READ_WRITE,
+                    "TRANSFER_SRC_OPTIMAL",
+                    layout,
+                    **sub,
+                )
+            ],
+            buffers=[BufferBarrier(buf.vk, "COPY", "TRANSFER_WRITE", "HOST", "HOST_READ")],
+        )
+        region = _copy_region(image, mip, layer, 1, 0)
+
+        def record(cmd: Any) -> None:
+            before.record(cmd)
+            vk.lib.vkCmdCopyImageToBuffer(
+                cmd, image.vk, vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, buf.vk, 1, region
+            )
+            after.record(cmd)
+
+        ctx.commands.immediate(record)
+        assert buf.mapped is not None
+        texels = buf.mapped[:nbytes].view(info.dtype).copy()
+    finally:
+        ctx.resources.destroy(staging)
+    shape = (h, w, info.channels) if d == 1 else (d, h, w, info.channels)
+    texels = texels.reshape(shape)
+    if texels.dtype == np.float16:
+        texels = texels.astype(np.float32)
+    return texels
+
+
+def _staging_bytes(
+    ctx: Context, data: np.ndarray, name: str
+) -> tuple[Any, int, BufferHandle | None]:
+    """Place ``data`` in the staging ring, or in a temporary buffer when it is too big."""
+    nbytes = data.nbytes
+    if nbytes <= ctx.staging.capacity // 2:
+        slice_ = ctx.staging.allocate(nbytes, 16)
+        slice_.array[:] = data.reshape(-1).view(np.uint8)
+        return slice_.buffer, slice_.offset, None
+    temp = ctx.resources.create_buffer(
+        f"staging:{name}", nbytes, vk.VK_BUFFER_USAGE_TRANSFER_SRC_BIT, "upload"
+    )
+    buf = ctx.resources.buffer(temp)
+    assert buf.mapped is not None
+    buf.mapped[:nbytes] = data.reshape(-1).view(np.uint8)
+    return buf.vk, 0, temp
+
+
+def upload_image(
+    ctx: Context,
+    handle: ImageHandle | Image,
+    array: np.ndarray,
+    final_layout: str,
+    mip: int = 0,
+    layer: int = 0,
+) -> None:
+    """Fill one mip of one layer from (h, w, channels), or consecutive layers from
+    (layers, h, w, channels); the subresources end in ``final_layout``."""
+    image = _image(ctx, handle)
+    info = format_info(image.desc.format)
+    w, h, _ = image.desc.mip_size(mip)
+    data = np.asarray(array)
+    if data.ndim == 2:
+        data = data[..., None]
+    if data.ndim == 3:
+        data = data[None]
+    layers = data.shape[0]
+    expected = (layers, h, w, info.channels)
+    if data.shape != expected:
+        raise ValueError(
+            f"upload to '{image.name}' mip {mip}: expected shape {expected[1:]} per layer, "
+            f"got {np.shape(array)}"
+        )
+    if layer + layers > image.desc.layers:
+        raise ValueError(
+            f"upload to '{image.name}': layers {layer}..{layer + layers - 1} out of range"
+        )
+    data = np.ascontiguousarray(data, dtype=info.dtype)
+    buffer, offset, temp = _staging_bytes(ctx, data, image.name)
+    try:
+        sub = {"base_mip": mip, "mip_count": 1, "base_layer": layer, "layer_count": layers}
+        before = BarrierBatch(
+            images=[
+                ImageBarrier(
+                    image.vk,
+                    image.aspect,
+                    _ANY_STAGE,
+                    "MEMORY_WRITE",
+                    "COPY",
+                    "TRANSFER_WRITE",
+                    "UNDEFINED",
+                    "TRANSFER_DST_OPTIMAL",
+                    **sub,
+                )
+            ]
+        )
+        after = BarrierBatch(
+            images=[
+                ImageBarrier(
+                    image.vk,
+                    image.aspect,
+                    "COPY",
+                    "TRANSFER_WRITE",
+                    _ANY_STAGE,
+                    _ANY_READ_WRITE,
+                    "TRANSFER_DST_OPTIMAL",
+                    final_layout,
+                    **sub,
+                )
+            ]
+        )
+        region = _copy_region(image, mip, layer, layers, offset)
+
+        def record(cmd: Any) -> None:
+            before.record(cmd)
+            vk.lib.vkCmdCopyBufferToImage(
+                cmd, buffer, image.vk, vk.VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, region
+            )
+            after.record(cmd)
+
+        ctx.commands.immediate(record)
+    finally:
+        if temp is not None:
+            ctx.resources.destroy(temp)
+
+
+def _as_bytes(data: bytes | bytearray | memoryview | np.ndarray) -> np.ndarray:
+    if isinstance(data, np.ndarray):
+        return np.ascontiguousarray(data).reshape(-1).view(np.uint8)
+    return np.frombuffer(data, dtype=np.uint8)
+
+
+def upload_buffer(
+    ctx: Context,
+    handle: BufferHandle | Buffer,
+    data: bytes | bytearray | memoryview | np.ndarray,
+    offset: int = 0,
+) -> None:
+    """Write ``data`` at ``offset``: host-visible upload/readback buffers directly,
+    device buffers through the staging ring and a copy ordered against other GPU work."""
+    buf = _buffer(ctx, handle)
+    src = _as_bytes(data)
+    n = src.nbytes
+    if offset < 0 or offset + n > buf.size:
+        raise ValueError(
+            f"upload of {n} bytes at {offset} overflows buffer '{buf.name}' ({buf.size} bytes)"
+        )
+    if n == 0:
+        return
+    if buf.mapped is not None and buf.memory != "device":
+        buf.mapped[offset : offset + n] = src
+        return
+    chunk = ctx.staging.capacity // 2
+    for start in range(0, n, chunk):
+        part = src[start : start + chunk]
+        buffer, src_offset, temp = _staging_bytes(ctx, part, buf.name)
+        region = vk.ffi.new("VkBufferCopy*")
+        region.srcOffset = src_offset
+        region.dstOffset = offset + start
+        region.size = part.nbytes
+        span = {"offset": offset + start, "size": part.nbytes}
+        before = BarrierBatch(
+            buffers=[
+                BufferBarrier(buf.vk, _ANY_STAGE, "MEMORY_WRITE", "COPY", "TRANSFER_WRITE", **span)
+            ]
+        )
+        after = BarrierBatch(
+            buffers=[
+                BufferBarrier(buf.vk, "COPY", "TRANSFER_WRITE", _ANY_STAGE, _ANY_READ_WRITE, **span)
+            ]
+        )
+
+        def record(
+            cmd: Any, buffer: Any = buffer, region: Any = region, before=before, after=after
+        ) -> None:
+            before.record(cmd)
+            vk.lib.vkCmdCopyBuffer(cmd, buffer, buf.vk, 1, region)
+            after.record(cmd)
+
+        try:
+            ctx.commands.immediate(record)
+        finally:
+            if temp is not None:
+                ctx.resources.destroy(temp)
+
+
+def readback_buffer(
+    ctx: Context, handle: BufferHandle | Buffer, offset: int = 0, size: int | None = None
+) -> np.ndarray:
+    """A uint8 copy of the buffer's bytes, after all GPU work submitted before it."""
+    buf = _buffer(ctx, handle)
+    n = buf.size - offset if size is None else size
+    if offset < 0 or offset + n > buf.size:
+        raise ValueError(f"readback of {n} bytes at {offset} overflows buffer '{buf.name}'")
+    staging = ctx.resources.create_buffer(
+        f"readback:{buf.name}", n, vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT, "readback"
+    )
+    try:
+        dst = ctx.resources.buffer(staging)
+        region = vk.ffi.new("VkBufferCopy*")
+        region.srcOffset = offset
+        region.size = n
+        before = BarrierBatch(
+            buffers=[
+                BufferBarrier(
+                    buf.vk, _ANY_STAGE, "MEMORY_WRITE", "COPY", "TRANSFER_READ", offset, n
+                )
+            ]
+        )
+        after = BarrierBatch(
+            buffers=[
+                BufferBarrier(
+                    buf.vk, "COPY", "TRANSFER_READ", _ANY_STAGE, _ANY_READ_WRITE, offset, n
+                ),
+                BufferBarrier(dst.vk, "COPY", "TRANSFER_WRITE", "HOST", "HOST_READ"),
+            ]
+        )
+
+        def record(cmd: Any) -> None:
+            before.record(cmd)
+            vk.lib.vkCmdCopyBuffer(cmd, buf.vk, dst.vk, 1, region)
+            after.record(cmd)
+
+        ctx.commands.immediate(record)
+        assert dst.mapped is not None
+        return dst.mapped[:n].copy()
+    finally:
+        ctx.resources.destroy(staging)

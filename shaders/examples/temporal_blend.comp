@@ -1,0 +1,27 @@
+#version 460
+// Exponential moving average over frames: out = mix(history, current, alpha).
+// Without a valid history (first frame, after a resize) the output is the current frame.
+#include "frame.glsl"
+
+layout(local_size_x = 8, local_size_y = 8) in;
+layout(set = 2, binding = 0) uniform sampler2D u_current;
+layout(set = 2, binding = 1) uniform sampler2D u_history;
+layout(set = 2, binding = 2, rgba16f) uniform writeonly image2D u_out;
+
+layout(push_constant) uniform Push {
+    float alpha;
+    uint cumulative;  // 1: alpha = 1/(n+1), a running mean over all frames since the reset
+} pc;
+
+void main() {
+    ivec2 p = ivec2(gl_GlobalInvocationID.xy);
+    ivec2 size = imageSize(u_out);
+    if (any(greaterThanEqual(p, size))) return;
+    vec4 current = texelFetch(u_current, p, 0);
+    float alpha = pc.cumulative != 0u ? 1.0 / float(g_frame.history_frames + 1u) : pc.alpha;
+    vec4 result = current;
+    if (g_frame.history_frames > 0u) {
+        result = mix(texelFetch(u_history, p, 0), current, alpha);
+    }
+    imageStore(u_out, p, result);
+}

@@ -1,0 +1,20 @@
+"""Test-wide environment: keep caches inside the repo and give Vulkan a runtime dir."""
+
+from __future__ import annotations
+
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+
+# Imported before any test module, so Vulkan and the caches see these from the start.
+if not os.environ.get("XDG_RUNTIME_DIR"):
+    runtime = Path(tempfile.gettempdir()) / f"himalaya-xdg-{os.getuid()}"
+    runtime.mkdir(mode=0o700, exist_ok=True)
+    os.environ["XDG_RUNTIME_DIR"] = str(runtime)
+os.environ["XDG_CACHE_HOME"] = str(REPO / ".pytest_cache" / "xdg")
+
+if str(REPO) not in sys.path:
+    sys.path.insert(0, str(REPO))

@@ -1,0 +1,150 @@
+"""The example pipelines render the expected pixels on lavapipe, validation on."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from himalaya.graph.state import CompileOptions
+
+pytestmark = pytest.mark.gpu
+EXAMPLES = Path(__file__).resolve().parents[2] / "pipelines" / "examples"
+
+
+def srgb8(linear: np.ndarray) -> np.ndarray:
+    c = np.clip(linear, 0.0, 1.0)
+    s = np.where(c <= 0.0031308, c * 12.92, 1.055 * c ** (1 / 2.4) - 0.055)
+    return np.round(s * 255.0)
+
+
+def executor(ctx, name: str, size=(64, 64), **options):
+    from himalaya.graph.executor import Executor
+
+    return Executor(ctx, EXAMPLES / f"{name}.yaml", CompileOptions(viewport=size, **options))
+
+
+def test_triangle_pixels(vk_ctx):
+    w = h = 64
+    with executor(vk_ctx, "triangle") as ex:
+        ex.render(2)
+        img = ex.readback().astype(np.float64)
+    assert img.shape == (h, w, 4)
+    # NDC vertices of the triangle and their colours (red, green, blue)
+    verts = np.array([[0.0, -0.6], [0.6, 0.6], [-0.6, 0.6]])
+    px = (verts + 1.0) * 0.5 * np.array([w, h])
+    ys, xs = np.mgrid[0:h, 0:w] + 0.5
+    a, b, c = px
+    area = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+    l0 = ((b[0] - xs) * (c[1] - ys) - (b[1] - ys) * (c[0] - xs)) / area
+    l1 = ((c[0] - xs) * (a[1] - ys) - (c[1] - ys) * (a[0] - xs)) / area
+    l2 = 1.0 - l0 - l1
+    bary = np.stack([l0, l1, l2], -1)
+    inside = (bary > 0.03).all(-1)
+    outside = (bary < -0.03).any(-1)
+    expected = srgb8(bary)
+    assert inside.sum() > 300 and outside.sum() > 1000
+    np.testing.assert_allclose(img[inside][:, :3], expected[inside], atol=2.0)
+    assert (img[outside][:, :3] == 0).all()
+    assert (img[..., 3] == 255).all()
+
+
+def test_fan_in_pixels_and_one_level(vk_ctx):
+    with executor(vk_ctx, "fan_in", size=(64, 48)) as ex:
+        assert ex.plan.levels[0] == ("gradient", "checker")
+        level0 = [b for b in ex.plan.barriers if b.level == 0]
+        assert {b.before for b in level0} == {"gradient", "checker"}
+        ex.render(3)
+        img = ex.readback().astype(np.float64)
+        hdr = ex.readback("hdr")
+    ys, xs = np.mgrid[0:48, 0:64]
+    red = (xs + 0.5) / 64.0
+    blue = ((xs // 4 + ys // 4) & 1).astype(np.float64)
+    np.testing.assert_allclose(hdr[..., 0], red, atol=1e-3)
+    np.testing.assert_array_equal(hdr[..., 2], blue)
+    np.testing.assert_allclose(img[..., 0], srgb8(red), atol=1.0)
+    np.testing.assert_array_equal(img[..., 2], srgb8(blue))
+    assert (img[..., 1] == 0).all()
+
+
+def pcg_hash(v: np.ndarray) -> np.ndarray:
+    v = v.astype(np.uint64)
+    mask = np.uint64(0xFFFFFFFF)
+    state = (v * np.uint64(747796405) + np.uint64(2891336453)) & mask
+    word = (((state >> ((state >> np.uint64(28)) + np.uint64(4))) ^ state)
+            * np.uint64(277803737)) & mask
+    return ((word >> np.uint64(22)) ^ word) & mask
+
+
+def noise(w: int, h: int, frame: int) -> np.ndarray:
+    ys, xs = np.mgrid[0:h, 0:w].astype(np.uint64)
+    v = (xs + np.uint64(w) * (ys + np.uint64(h) * np.uint64(frame))) & np.uint64(0xFFFFFFFF)
+    return (pcg_hash(v) >> np.uint64(8)).astype(np.float64) / 16777216.0
+
+
+def test_temporal_history_is_a_running_mean(vk_ctx):
+    w, h, frames = 32, 24, 6
+    with executor(vk_ctx, "temporal", size=(w, h)) as ex:
+        assert ex.plan.resource("accum").kind == "temporal"
+        ex.render(frames)
+        accum = ex.readback("accum")[..., 0]
+    expected = np.mean([noise(w, h, f) for f in range(frames)], axis=0)
+    # fp16 storage of the running mean: error well under 1e-3 per step
+    np.testing.assert_allclose(accum, expected, atol=3e-3)
+
+
+def test_resize_recreates_managed_images_and_resets_history(vk_ctx):
+    with executor(vk_ctx, "temporal", size=(32, 24)) as ex:
+        ex.render(3)
+        old = ex._phys["accum"].handles[0]
+        ex.resize((40, 20))
+        assert ex.plan.resource("accum").width == 40
+        ex.render(1)  # the first frame after a resize has no history
+        accum = ex.readback("accum")[..., 0]
+        assert accum.shape == (20, 40)
+        np.testing.assert_allclose(accum, noise(40, 20, 3), atol=1e-3)
+        # the image of the old size is gone: its handle is stale
+        from himalaya.rhi.handles import StaleHandleError
+
+        with pytest.raises(StaleHandleError, match=r"accum\[0\]"):
+            vk_ctx.resources.get(old)
+
+
+def test_destroy_frees_everything(vk_ctx):
+    before = vk_ctx.resources.live_count()
+    stats = vk_ctx.memory.stats().bytes_allocated
+    with executor(vk_ctx, "fan_in") as ex:
+        ex.render(2)
+        assert vk_ctx.resources.live_count() > before
+    assert vk_ctx.resources.live_count() == before
+    assert vk_ctx.memory.stats().bytes_allocated == stats
+
+
+def test_param_change_rerecords_and_changes_image(vk_ctx):
+    with executor(vk_ctx, "triangle", size=(32, 32)) as ex:
+        ex.render(1)
+        bright = ex.readback().astype(int)
+        rebuilds = ex.rebuilds
+        ex.set_params("draw", intensity=0.25)
+        ex.render(1)
+        dim = ex.readback().astype(int)
+        assert ex.rebuilds == rebuilds  # not structural: same plan, re-recorded
+        center = (16, 16)
+        assert dim[center][:3].sum() < bright[center][:3].sum()
+
+
+def test_timestamps_per_pass(vk_ctx):
+    with executor(vk_ctx, "fan_in", size=(32, 32)) as ex:
+        ex.render(4)
+        ms = ex.timings_ms()
+    assert set(ms) == {"gradient", "checker", "blend", "tonemap"}
+    assert all(v >= 0.0 for v in ms.values())
+
+
+def test_bench_pipeline_renders(vk_ctx):
+    with executor(vk_ctx, "bench_25", size=(32, 32)) as ex:
+        assert len(ex.plan.passes) == 25
+        ex.render(3)
+        img = ex.readback()
+    assert img.shape == (32, 32, 4) and img[..., :3].max() > 0
