@@ -18,3 +18,6 @@ os.environ["XDG_CACHE_HOME"] = str(REPO / ".pytest_cache" / "xdg")
 
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
+
+# GPU fixtures (vk_ctx, the validation guard) serve every test folder.
+pytest_plugins = ["tests.gpu_fixtures"]

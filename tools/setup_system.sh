@@ -7,17 +7,18 @@ set -euo pipefail
 have_tools() {
     command -v glslc >/dev/null 2>&1 || return 1
     command -v Xvfb >/dev/null 2>&1 || return 1
+    command -v dot >/dev/null 2>&1 || return 1
+    python3 -m venv --help >/dev/null 2>&1 || return 1
     ldconfig -p 2>/dev/null | grep -q 'libvulkan.so.1' || return 1
     ls /usr/share/vulkan/explicit_layer.d/VkLayer_khronos_validation.json >/dev/null 2>&1 || return 1
-    # Some Vulkan driver with ray tracing: either a GPU ICD or lavapipe from Mesa >= 25.
-    local icds
-    icds=$(ls /usr/share/vulkan/icd.d/*.json /etc/vulkan/icd.d/*.json 2>/dev/null || true)
-    [ -n "$icds" ] || return 1
-    if echo "$icds" | grep -q lvp; then
-        local v
-        v=$(dpkg-query -W -f='${Version}' mesa-vulkan-drivers 2>/dev/null || echo 0)
-        dpkg --compare-versions "$v" ge 25 || return 1
+    # A Vulkan driver with ray tracing: a vendor GPU driver, or lavapipe from Mesa >= 25.
+    if ls /usr/share/vulkan/icd.d/nvidia_icd*.json /etc/vulkan/icd.d/nvidia_icd*.json \
+        /usr/share/vulkan/icd.d/amd_icd*.json >/dev/null 2>&1; then
+        return 0
     fi
+    local v
+    v=$(dpkg-query -W -f='${Version}' mesa-vulkan-drivers 2>/dev/null || echo 0)
+    dpkg --compare-versions "$v" ge 25 || return 1
     return 0
 }
 
@@ -33,7 +34,8 @@ fi
 
 . /etc/os-release
 export DEBIAN_FRONTEND=noninteractive
-pkgs="libvulkan1 vulkan-tools vulkan-validationlayers glslc xvfb xauth libgl1 libglfw3 libx11-6 libxrandr2 libxinerama1 libxcursor1 libxi6"
+pkgs="libvulkan1 vulkan-tools vulkan-validationlayers xvfb xauth graphviz python3-venv
+      libglfw3 libx11-6 libxrandr2 libxinerama1 libxcursor1 libxi6"
 if [ "${VERSION_CODENAME:-}" = bookworm ]; then
     if ! grep -rqs bookworm-backports /etc/apt/sources.list /etc/apt/sources.list.d/; then
         echo "deb http://deb.debian.org/debian bookworm-backports main" \
@@ -46,6 +48,6 @@ if [ "${VERSION_CODENAME:-}" = bookworm ]; then
     apt-get install -y -qq --no-install-recommends $pkgs >/dev/null
 else
     apt-get update -qq
-    apt-get install -y -qq --no-install-recommends mesa-vulkan-drivers $pkgs >/dev/null
+    apt-get install -y -qq --no-install-recommends mesa-vulkan-drivers glslc $pkgs >/dev/null
 fi
 have_tools || { echo "himalaya setup: system packages installed but checks still fail" >&2; exit 1; }

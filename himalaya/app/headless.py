@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -14,6 +15,18 @@ from himalaya.graph.state import CompileOptions
 
 def validation_requested() -> bool:
     return os.environ.get("HIMALAYA_VALIDATION", "0") not in ("", "0", "false", "no")
+
+
+@contextmanager
+def open_context() -> Iterator[Any]:
+    """The Vulkan context a one-shot command renders with (tests substitute theirs)."""
+    from himalaya.rhi.context import Context
+
+    ctx = Context.create(validation=validation_requested())
+    try:
+        yield ctx
+    finally:
+        ctx.destroy()
 
 
 def render_pipeline(
@@ -28,16 +41,12 @@ def render_pipeline(
 ) -> np.ndarray:
     """Render ``frames`` frames headless and return ``output`` (the first by default)."""
     from himalaya.graph.executor import Executor
-    from himalaya.rhi.context import Context
 
-    own = ctx is None
-    if own:
-        ctx = Context.create(validation=validation_requested())
-    try:
-        options = CompileOptions(viewport=size, features=features, overrides=overrides or {})
-        with Executor(ctx, pipeline, options) as ex:
-            ex.render(frames)
-            return ex.readback(output)
-    finally:
-        if own:
-            ctx.destroy()
+    if ctx is None:
+        with open_context() as own:
+            return render_pipeline(pipeline, size=size, frames=frames, overrides=overrides,
+                                   features=features, output=output, ctx=own)
+    options = CompileOptions(viewport=size, features=features, overrides=overrides or {})
+    with Executor(ctx, pipeline, options) as ex:
+        ex.render(frames)
+        return ex.readback(output)

@@ -66,7 +66,9 @@ class PlanCache:
             p = doc.spec.passes.get(name)
             cls = self.registry.get(p.type) if p else None
             fields = cls.Params.structural_fields() if cls else ()
-            structural.append((name, _freeze({k: v for k, v in overrides.items() if k in fields})))
+            chosen = {k: v for k, v in overrides.items() if k in fields}
+            if chosen:
+                structural.append((name, _freeze(chosen)))
         return (
             doc.content_hash,
             options.features,

@@ -107,7 +107,9 @@ class Descriptors:
         self.frames_in_flight = frames_in_flight
         self.push_descriptor_fn = vk.device_proc(device, "vkCmdPushDescriptorSetKHR")
         self._push_layouts: dict[tuple[str, ...], Any] = {}
-        self._pipeline_layouts: dict[tuple[tuple[str, ...], int], Any] = {}
+        self._pass_layouts: dict[tuple[str, ...], Any] = {}
+        self._pass_pools: list[Any] = []
+        self._pipeline_layouts: dict[tuple[tuple[str, ...], int, bool], Any] = {}
 
         partially = vk.VK_DESCRIPTOR_BINDING_PARTIALLY_BOUND_BIT
         global_types = [vk.VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER] + [
@@ -239,8 +241,52 @@ class Descriptors:
             self._push_layouts[kinds] = layout
         return layout
 
-    def pipeline_layout(self, push_kinds: tuple[str, ...] = (), push_constant_size: int = 0) -> Any:
-        key = (tuple(push_kinds), push_constant_size)
+    def pass_layout(self, kinds: tuple[str, ...]) -> Any:
+        """Set 2 as an ordinary descriptor set (see PassDescriptorSet)."""
+        kinds = tuple(kinds)
+        layout = self._pass_layouts.get(kinds)
+        if layout is None:
+            if "acceleration_structure" in kinds and not self.ctx.caps.ray_tracing:
+                raise RuntimeError(
+                    "an acceleration_structure slot needs ray tracing, which this device lacks"
+                )
+            types = [descriptor_type(k) for k in kinds]
+            layout = _set_layout(self.device, types, [1] * len(types), 0, None)
+            self._pass_layouts[kinds] = layout
+        return layout
+
+    def allocate_pass_set(self, kinds: tuple[str, ...]) -> Any:
+        """A set of ``pass_layout(kinds)`` from a growing list of pools."""
+        layout = self.pass_layout(kinds)
+        if self._pass_pools:
+            try:
+                return _allocate_sets(self.device, self._pass_pools[-1], layout, 1)[0]
+            except vk.VkError:  # pool exhausted or fragmented: start another
+                pass
+        sizes = {descriptor_type(k): 256 for k in KIND_TO_TYPE if
+                 k != "acceleration_structure" or self.ctx.caps.ray_tracing}
+        self._pass_pools.append(_pool(
+            self.device, sizes, 256, vk.VK_DESCRIPTOR_POOL_CREATE_FREE_DESCRIPTOR_SET_BIT))
+        return _allocate_sets(self.device, self._pass_pools[-1], layout, 1)[0]
+
+    def free_pass_set(self, descriptor_set: Any) -> None:
+        for pool in self._pass_pools:
+            # vkFreeDescriptorSets needs the owning pool; sets remember none, so try each
+            result = vk.lib.vkFreeDescriptorSets(
+                self.device, pool, 1, vk.ffi.new("VkDescriptorSet[1]", [descriptor_set]))
+            if result == vk.VK_SUCCESS:
+                return
+
+    def pipeline_layout(
+        self,
+        push_kinds: tuple[str, ...] = (),
+        push_constant_size: int = 0,
+        *,
+        bound_set: bool = False,
+    ) -> Any:
+        """Sets 0, 1 and the pass's set 2: push descriptors, or with ``bound_set`` an
+        ordinary set (PassDescriptorSet), which synchronization validation can follow."""
+        key = (tuple(push_kinds), push_constant_size, bound_set)
         layout = self._pipeline_layouts.get(key)
         if layout is not None:
             return layout
@@ -249,10 +295,11 @@ class Descriptors:
                 f"push constant size {push_constant_size} must be a multiple of 4 and at most "
                 f"{self.ctx.caps.max_push_constants}"
             )
+        set2 = self.pass_layout(key[0]) if bound_set else self.push_layout(key[0])
         ffi = vk.ffi
         sets = ffi.new(
             "VkDescriptorSetLayout[3]",
-            [self.global_layout, self.bindless_layout, self.push_layout(key[0])],
+            [self.global_layout, self.bindless_layout, set2],
         )
         ranges = ffi.new("VkPushConstantRange[1]")
         ranges[0].stageFlags = _ALL
@@ -287,9 +334,13 @@ class Descriptors:
         for layout in self._pipeline_layouts.values():
             vk.lib.vkDestroyPipelineLayout(self.device, layout, vk.ffi.NULL)
         self._pipeline_layouts.clear()
-        for layout in self._push_layouts.values():
+        for layout in (*self._push_layouts.values(), *self._pass_layouts.values()):
             vk.lib.vkDestroyDescriptorSetLayout(self.device, layout, vk.ffi.NULL)
         self._push_layouts.clear()
+        self._pass_layouts.clear()
+        for pool in self._pass_pools:
+            vk.lib.vkDestroyDescriptorPool(self.device, pool, vk.ffi.NULL)
+        self._pass_pools.clear()
         vk.lib.vkDestroyDescriptorPool(self.device, self.bindless_pool, vk.ffi.NULL)
         vk.lib.vkDestroyDescriptorPool(self.device, self.global_pool, vk.ffi.NULL)
         vk.lib.vkDestroyDescriptorSetLayout(self.device, self.bindless_layout, vk.ffi.NULL)

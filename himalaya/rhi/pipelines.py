@@ -123,6 +123,8 @@ class GraphicsDesc:
     # one of none/alpha/premultiplied/additive, for all attachments or one per attachment
     blend: str | tuple[str, ...] = "none"
     push_kinds: tuple[str, ...] = ()
+    # set 2 as an ordinary bound set instead of push descriptors (see PassDescriptorSet)
+    bound_set: bool = False
     push_constant_size: int = 0
     name: str = ""
 
@@ -182,13 +184,17 @@ class PipelineCache:
         defines: Mapping[str, str] | None = None,
         push_kinds: tuple[str, ...] = (),
         push_constant_size: int = 0,
+        *,
+        bound_set: bool = False,
     ) -> Pipeline:
         define_key = tuple(sorted((defines or {}).items()))
-        key = ("compute", shader, define_key, tuple(push_kinds), push_constant_size)
+        key = ("compute", shader, define_key, tuple(push_kinds), push_constant_size, bound_set)
         found = self._pipelines.get(key)
         if found is not None:
             return found
-        layout = self.ctx.descriptors.pipeline_layout(tuple(push_kinds), push_constant_size)
+        layout = self.ctx.descriptors.pipeline_layout(
+            tuple(push_kinds), push_constant_size, bound_set=bound_set
+        )
         source = self.shaders.resolve(shader)
 
         frozen_defines = dict(defines or {})
@@ -209,7 +215,7 @@ class PipelineCache:
         if found is not None:
             return found
         layout = self.ctx.descriptors.pipeline_layout(
-            tuple(desc.push_kinds), desc.push_constant_size
+            tuple(desc.push_kinds), desc.push_constant_size, bound_set=desc.bound_set
         )
         sources = [self.shaders.resolve(desc.vert)]
         if desc.frag is not None:

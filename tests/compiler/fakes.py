@@ -99,7 +99,7 @@ def _raster(p, s):
     slots = [color_attachment("color", ImageDesc("rgba16f", samples=samples)),
              depth_attachment("depth", ImageDesc("d32f", samples=samples))]
     if samples > 1:
-        slots.append(resolve("resolved", of="color", image=ImageDesc("rgba16f")))
+        slots.append(resolve("resolved", of="color", image=ImageDesc("rgba16f"), optional=True))
     return slots
 
 

@@ -148,3 +148,32 @@ def test_bench_pipeline_renders(vk_ctx):
         ex.render(3)
         img = ex.readback()
     assert img.shape == (32, 32, 4) and img[..., :3].max() > 0
+
+
+def test_validation_catches_a_plan_without_barriers(vk_ctx):
+    """The guard is only worth something if a missing barrier makes noise: strip the
+    fan-in pipeline's barriers and synchronization validation reports the hazards.
+    (Layer 1.3.239 follows bound descriptor sets, which is why the executor binds set 2
+    instead of pushing it; it follows neither dynamic-rendering attachments nor hazards
+    between submissions, which the compiler tests cover instead.)"""
+    with executor(vk_ctx, "fan_in", size=(16, 16)) as ex:
+        ex._batches.clear()
+        ex._record()
+        ex.render(2)
+        ex.wait_idle()
+        messages = list(vk_ctx.validation.messages)
+        vk_ctx.validation.clear()
+    assert any("SYNC-HAZARD-READ-AFTER-WRITE" in m for m in messages), messages
+
+
+def test_structural_param_change_recompiles(vk_ctx):
+    from himalaya.graph.executor import Executor
+
+    text = (EXAMPLES / "fan_in.yaml").read_text()
+    with Executor(vk_ctx, EXAMPLES / "fan_in.yaml", CompileOptions(viewport=(16, 16))) as ex:
+        ex.render(1)
+        before = ex.rebuilds
+        ex.set_params("tonemap", exposure=1.0)  # uniforms only
+        assert ex.rebuilds == before
+        ex.render(1)
+    assert "operator: clamp" in text

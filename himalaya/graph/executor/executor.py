@@ -285,6 +285,10 @@ class Executor:
 
     def _teardown(self) -> None:
         self.wait_idle()
+        for per_parity in getattr(self, "_prepared", []):
+            for prepared in per_parity.values():
+                prepared.writer.destroy()
+        self._prepared = []
         if self._submitter is not None:
             self._submitter.destroy()
             self._submitter = None

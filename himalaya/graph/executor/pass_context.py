@@ -33,7 +33,8 @@ class Setup:
     def compute(
         self, shader: str, *, defines: dict[str, str] | None = None, push_constant_size: int = 0
     ) -> Pipeline:
-        return self._ctx.pipelines.compute(shader, defines, self.push_kinds, push_constant_size)
+        return self._ctx.pipelines.compute(
+            shader, defines, self.push_kinds, push_constant_size, bound_set=True)
 
     def graphics(
         self,
@@ -49,7 +50,7 @@ class Setup:
         return self._ctx.pipelines.graphics(GraphicsDesc(
             vert=vert, frag=frag, defines=defines, color_formats=self.color_formats,
             depth_format=self.depth_format, samples=self.samples, push_kinds=self.push_kinds,
-            push_constant_size=push_constant_size, **desc,
+            push_constant_size=push_constant_size, bound_set=True, **desc,
         ))
 
 

@@ -11,7 +11,7 @@ from himalaya.graph.plan import Barrier, Plan, PlannedPass
 from himalaya.graph.slots import Slot, Usage
 from himalaya.rhi.barriers import BarrierBatch, BufferBarrier, ImageBarrier
 from himalaya.rhi.context import Context
-from himalaya.rhi.descriptors import PushDescriptorWriter
+from himalaya.rhi.pass_descriptors import PassDescriptorSet
 from himalaya.rhi.rendering import ColorAttachment, DepthAttachment, RenderingScope
 from himalaya.rhi.resources import Image
 
@@ -22,7 +22,7 @@ QUEUE_ROLE = {"graphics": "graphics", "async_compute": "compute"}
 class PreparedPass:
     planned: PlannedPass
     slots: dict[str, Slot]
-    writer: PushDescriptorWriter
+    writer: PassDescriptorSet
     scope: RenderingScope | None
     extents: dict[str, tuple[int, int]]
 
@@ -39,7 +39,7 @@ def prepare_pass(
     parity: int,
     default_image: Image,
 ) -> PreparedPass:
-    writer = PushDescriptorWriter(ctx, push_kinds(planned))
+    writer = PassDescriptorSet(ctx, push_kinds(planned))
     extents: dict[str, tuple[int, int]] = {}
     views: dict[str, Image] = {}
     for ps in planned.slots:

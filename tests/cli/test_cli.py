@@ -1,0 +1,151 @@
+"""The command line as a user runs it: outputs, files, and exit status 2 on bad input."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from himalaya.app.cli import main
+
+REPO = Path(__file__).resolve().parents[2]
+EXAMPLES = REPO / "pipelines" / "examples"
+ASSETS = Path(__file__).resolve().parents[3] / "shared" / "assets"
+
+
+@pytest.fixture
+def shared_ctx(vk_ctx, monkeypatch):
+    """CLI commands render with the session's validated context instead of their own."""
+    from contextlib import nullcontext
+
+    from himalaya.app import headless
+
+    monkeypatch.setattr(headless, "open_context", lambda: nullcontext(vk_ctx))
+    return vk_ctx
+
+
+def run(capsys, *argv: str) -> tuple[int, str, str]:
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_graph_json_has_the_documented_keys(capsys):
+    code, out, _ = run(capsys, "graph", str(EXAMPLES / "fan_in.yaml"), "--format", "json")
+    assert code == 0
+    plan = json.loads(out)
+    assert {"name", "type", "level", "queue"} <= set(plan["passes"][0])
+    assert {"name", "kind", "format", "size", "samples", "layers"} <= set(plan["resources"][0])
+    assert {"before", "resource", "src_stage", "dst_stage", "src_access", "dst_access",
+            "old_layout", "new_layout"} <= set(plan["barriers"][0])
+    levels = {p["name"]: p["level"] for p in plan["passes"]}
+    assert levels["gradient"] == levels["checker"] == 0
+
+
+def test_graph_text_shows_culled_reasons(capsys, tmp_path):
+    f = tmp_path / "p.yaml"
+    f.write_text((EXAMPLES / "fan_in.yaml").read_text().replace(
+        "outputs: [ldr]", "  spare:\n    type: pattern\n    writes: {out: spare}\noutputs: [ldr]"))
+    code, out, _ = run(capsys, "graph", str(f))
+    assert code == 0
+    assert "culled:" in out and "spare" in out and "output unused: nothing reads 'spare'" in out
+
+
+def test_graph_with_scene_features(capsys):
+    scene = ASSETS / "gltf" / "AlphaBlendModeTest" / "AlphaBlendModeTest.glb"
+    if not scene.exists():
+        pytest.skip(f"asset missing: {scene}")
+    code, out, _ = run(capsys, "graph", str(EXAMPLES / "triangle.yaml"), "--scene", str(scene),
+                       "--format", "json")
+    assert code == 0
+    assert {"alpha_mask", "transparent"} <= set(json.loads(out)["features"])
+
+
+@pytest.mark.skipif(shutil.which("dot") is None, reason="Graphviz 'dot' not installed")
+def test_dot_renders_with_graphviz(capsys, tmp_path):
+    code, out, _ = run(capsys, "graph", str(EXAMPLES / "temporal.yaml"), "--format", "dot")
+    assert code == 0
+    svg = subprocess.run(["dot", "-Tsvg"], input=out, capture_output=True, text=True, check=True)
+    assert "<svg" in svg.stdout and "accumulate" in svg.stdout
+
+
+def test_bad_yaml_exits_2_naming_file_line_field(capsys, tmp_path):
+    f = tmp_path / "bad.yaml"
+    f.write_text("pipeline: x\npasses:\n  a: {type: nope, writes: {out: x}}\noutputs: [x]\n")
+    code, _, err = run(capsys, "graph", str(f))
+    assert code == 2
+    assert f"{f}:3: passes.a.type: unknown pass type 'nope'" in err
+    assert "Traceback" not in err
+
+
+def test_bad_yaml_in_a_process_has_no_traceback(tmp_path):
+    f = tmp_path / "bad.yaml"
+    f.write_text("pipeline: x\npasses: [\n")
+    proc = subprocess.run([sys.executable, "-m", "himalaya.app.cli", "graph", str(f)],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert "YAML syntax error" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_unknown_feature_and_missing_scene_are_usage_errors(capsys, tmp_path):
+    code, _, err = run(capsys, "graph", str(EXAMPLES / "triangle.yaml"), "--features", "sunn")
+    assert code == 2 and "unknown feature 'sunn'" in err
+    code, _, err = run(capsys, "graph", str(EXAMPLES / "triangle.yaml"),
+                       "--scene", str(tmp_path / "none.glb"))
+    assert code == 2 and "no such scene file" in err
+
+
+def test_bench_graph_json_keys(capsys):
+    code, out, _ = run(capsys, "bench", "graph", str(EXAMPLES / "bench_25.yaml"),
+                       "--format", "json", "--repeat", "3")
+    assert code == 0
+    result = json.loads(out)
+    assert result["passes"] == 25
+    assert result["compile_ms_median"] > 0 and result["cached_lookup_us_median"] > 0
+
+
+@pytest.mark.gpu
+def test_render_writes_png(shared_ctx, capsys, tmp_path):
+    from PIL import Image
+
+    out = tmp_path / "tri.png"
+    code, text, _ = run(capsys, "render", "--pipeline", str(EXAMPLES / "triangle.yaml"),
+                        "--output", str(out), "--size", "48x32", "--frames", "2")
+    assert code == 0 and str(out) in text
+    img = np.array(Image.open(out))
+    assert img.shape == (32, 48, 3) and img.max() > 200
+
+
+@pytest.mark.gpu
+def test_render_npy_of_a_named_resource(shared_ctx, capsys, tmp_path):
+    out = tmp_path / "hdr.npy"
+    code, _, _ = run(capsys, "render", "--pipeline", str(EXAMPLES / "fan_in.yaml"),
+                     "--output", str(out), "--size", "16x16", "--resource", "hdr",
+                     "--set", "blend.weight_b=0.5")
+    assert code == 0
+    hdr = np.load(out)
+    assert hdr.dtype == np.float32 and hdr.shape == (16, 16, 4)
+    assert set(np.unique(hdr[..., 2])) == {0.0, 0.5}
+
+
+@pytest.mark.gpu
+def test_render_bad_param_exits_2(shared_ctx, capsys, tmp_path):
+    code, _, err = run(capsys, "render", "--pipeline", str(EXAMPLES / "fan_in.yaml"),
+                       "--output", str(tmp_path / "x.png"), "--set", "blend.weight_b=1000")
+    assert code == 2 and "passes.blend.params.weight_b" in err
+
+
+@pytest.mark.gpu
+def test_view_without_display_renders_headless(shared_ctx, capsys, tmp_path, monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    shot = tmp_path / "view.png"
+    code, out, _ = run(capsys, "view", "--size", "32x32", "--frames", "1",
+                       "--screenshot", str(shot))
+    assert code == 0 and shot.exists()
+    assert "no display" in out and str(shot) in out
