@@ -26,6 +26,8 @@ class ImageDesc:
     samples: int = 1
     usage: int = DEFAULT_IMAGE_USAGE
     cube: bool = False
+    # two or more distinct queue families: concurrent sharing (used on both at once)
+    queue_families: tuple[int, ...] = ()
 
     def __post_init__(self) -> None:
         format_info(self.format)

@@ -161,6 +161,17 @@ class Image:
         return f"Image('{self.name}', {d.format} {size}, mips={d.mips}, layers={d.layers})"
 
 
+def _sharing(families: tuple[int, ...]) -> dict[str, Any]:
+    distinct = sorted(set(families))
+    if len(distinct) < 2:
+        return {"sharingMode": vk.VK_SHARING_MODE_EXCLUSIVE}
+    return {
+        "sharingMode": vk.VK_SHARING_MODE_CONCURRENT,
+        "queueFamilyIndexCount": len(distinct),
+        "pQueueFamilyIndices": distinct,
+    }
+
+
 class ResourcePool:
     def __init__(
         self,
@@ -186,14 +197,21 @@ class ResourcePool:
     # -- creation ------------------------------------------------------------------------
 
     def create_buffer(
-        self, name: str, size: int, usage: int, memory: MemoryUsage = "device"
+        self,
+        name: str,
+        size: int,
+        usage: int,
+        memory: MemoryUsage = "device",
+        *,
+        queue_families: tuple[int, ...] = (),
     ) -> BufferHandle:
+        """``queue_families`` with two or more distinct families: concurrent sharing."""
         if size <= 0:
             raise ValueError(f"buffer '{name}': size must be positive, got {size}")
         if self.device_address and usage & _DEVICE_ADDRESS_USAGES:
             usage |= vk.VK_BUFFER_USAGE_SHADER_DEVICE_ADDRESS_BIT
         info = vk.VkBufferCreateInfo(
-            size=size, usage=usage, sharingMode=vk.VK_SHARING_MODE_EXCLUSIVE
+            size=size, usage=usage, **_sharing(queue_families)
         )
         handle = vk.vkCreateBuffer(self.device, info, None)
         try:
@@ -221,7 +239,7 @@ class ResourcePool:
             samples=desc.samples,
             tiling=vk.VK_IMAGE_TILING_OPTIMAL,
             usage=desc.usage,
-            sharingMode=vk.VK_SHARING_MODE_EXCLUSIVE,
+            **_sharing(desc.queue_families),
             initialLayout=vk.VK_IMAGE_LAYOUT_UNDEFINED,
         )
         handle = vk.vkCreateImage(self.device, info, None)

@@ -177,3 +177,26 @@ def test_structural_param_change_recompiles(vk_ctx):
         assert ex.rebuilds == before
         ex.render(1)
     assert "operator: clamp" in text
+
+
+def test_async_compute_matches_single_queue(vk_ctx):
+    """On a device with a compute-only queue family the overlap example runs the pattern
+    pass there; the image must equal the single-queue one, with no validation message."""
+    if not vk_ctx.caps.async_compute:
+        pytest.skip("this device has no async compute queue (lavapipe has one family)")
+    with executor(vk_ctx, "async_overlap", size=(64, 64)) as ex:
+        ex.render(4)
+        single = ex.readback()
+    with executor(vk_ctx, "async_overlap", size=(64, 64), async_compute=True) as ex:
+        assert ex.plan.pass_("noise").queue == "async_compute"
+        assert {s.queue for s in ex.plan.segments} == {"graphics", "async_compute"}
+        ex.render(4)
+        overlapped = ex.readback()
+    np.testing.assert_array_equal(single, overlapped)
+
+
+def test_async_overlap_plan_on_any_device(vk_ctx):
+    with executor(vk_ctx, "async_overlap", size=(32, 32)) as ex:
+        ex.render(2)
+        img = ex.readback()
+    assert img[..., 2].max() > 0 and img[..., 0].max() > 0

@@ -42,6 +42,9 @@ class PhysicalResources:
             if r.kind == "imported":
                 continue
             count = 2 if r.kind == "temporal" else 1
+            families: tuple[int, ...] = ()
+            if r.sharing == "concurrent":
+                families = tuple(sorted({q.family for q in ctx.queues.values()}))
             handles: list[ImageHandle | BufferHandle] = []
             for i in range(count):
                 name = f"{r.name}[{i}]" if count > 1 else r.name
@@ -50,11 +53,13 @@ class PhysicalResources:
                     desc = ImageDesc(
                         r.format, r.width, r.height, mips=r.mips, layers=r.layers,
                         samples=r.samples, usage=_flags("VK_IMAGE_USAGE_", r.usage),
+                        queue_families=families,
                     )
                     handles.append(ctx.resources.create_image(name, desc))
                 else:
                     usage = _flags("VK_BUFFER_USAGE_", r.usage)
-                    handles.append(ctx.resources.create_buffer(name, r.bytes, usage, "device"))
+                    handles.append(ctx.resources.create_buffer(
+                        name, r.bytes, usage, "device", queue_families=families))
             self.by_name[r.name] = PhysicalResource(r, tuple(handles))
         self._prime(plan)
 

@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# Gathers, on the development machine, what tools/device_run.sh needs on a GPU machine
+# without network: .deb files of the Vulkan loader, glslc and the validation layer, and
+# Python wheels for the device's Python (3.12). .gl/ is ignored by git.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+mkdir -p .gl/debs .gl/wheels
+(cd .gl/debs && apt-get download libvulkan1 vulkan-validationlayers libshaderc1 \
+    libegl1 libglvnd0 libopengl0 libgl1 libglx0 libgles2 \
+    && apt-get download -t bookworm-backports glslc)
+.venv/bin/pip download -q --only-binary=:all: --python-version 3.12 --implementation cp \
+    --platform manylinux2014_x86_64 --platform manylinux_2_17_x86_64 \
+    --platform manylinux_2_28_x86_64 -d .gl/wheels \
+    vulkan==1.3.275.1 cffi pycparser pydantic ruamel.yaml pygltflib
