@@ -48,9 +48,11 @@ def main(argv: list[str] | None = None) -> int:
         level=logging.INFO if args.verbose else logging.WARNING,
         format="%(levelname)s %(name)s: %(message)s",
     )
+    from himalaya.rhi.shaders import ShaderCompileError
+
     try:
         return int(args.run(args) or 0)
-    except (GraphError, UsageError) as exc:
+    except (GraphError, UsageError, ShaderCompileError) as exc:
         print(f"himalaya: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

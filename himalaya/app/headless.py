@@ -20,9 +20,16 @@ def validation_requested() -> bool:
 @contextmanager
 def open_context() -> Iterator[Any]:
     """The Vulkan context a one-shot command renders with (tests substitute theirs)."""
-    from himalaya.rhi.context import Context
+    from himalaya.app.errors import UsageError
 
-    ctx = Context.create(validation=validation_requested())
+    try:
+        from himalaya.rhi.context import Context
+
+        ctx = Context.create(validation=validation_requested())
+    except OSError as exc:  # the vulkan package could not load libvulkan.so.1
+        raise UsageError(
+            f"Vulkan is not available ({exc}); run 'make setup' (as root the first time) "
+            "to install the loader and a driver") from None
     try:
         yield ctx
     finally:

@@ -149,3 +149,25 @@ def test_view_without_display_renders_headless(shared_ctx, capsys, tmp_path, mon
                        "--screenshot", str(shot))
     assert code == 0 and shot.exists()
     assert "no display" in out and str(shot) in out
+
+
+@pytest.mark.gpu
+@pytest.mark.parametrize("name", ["triangle", "fan_in", "temporal", "async_overlap"])
+def test_every_example_renders_through_the_cli(shared_ctx, capsys, tmp_path, name):
+    out = tmp_path / f"{name}.png"
+    code, _, _ = run(capsys, "render", "--pipeline", str(EXAMPLES / f"{name}.yaml"),
+                     "--output", str(out), "--size", "24x16", "--frames", "3")
+    assert code == 0 and out.stat().st_size > 0
+
+
+@pytest.mark.gpu
+def test_shader_error_exits_2_with_file_and_line(capsys, tmp_path, monkeypatch):
+    shaders = tmp_path / "shaders"
+    shutil.copytree(REPO / "shaders", shaders)
+    tonemap = shaders / "passes" / "tonemap.comp"
+    tonemap.write_text(tonemap.read_text().replace("vec3 c = sanitize", "vec3 c = sanitise"))
+    monkeypatch.setenv("HIMALAYA_SHADER_DIR", str(shaders))
+    code, _, err = run(capsys, "render", "--pipeline", str(EXAMPLES / "triangle.yaml"),
+                       "--output", str(tmp_path / "x.png"), "--size", "8x8")
+    assert code == 2
+    assert "tonemap.comp:" in err and "sanitise" in err and "Traceback" not in err
