@@ -217,15 +217,18 @@ class Descriptors:
 
     # -- set 2 and layouts -----------------------------------------------------------------
 
+    def _slot_types(self, kinds: tuple[str, ...]) -> list[int]:
+        if "acceleration_structure" in kinds and not self.ctx.caps.ray_tracing:
+            raise RuntimeError(
+                "an acceleration_structure slot needs ray tracing, which this device lacks"
+            )
+        return [descriptor_type(k) for k in kinds]
+
     def push_layout(self, kinds: tuple[str, ...]) -> Any:
         kinds = tuple(kinds)
         layout = self._push_layouts.get(kinds)
         if layout is None:
-            if "acceleration_structure" in kinds and not self.ctx.caps.ray_tracing:
-                raise RuntimeError(
-                    "an acceleration_structure slot needs ray tracing, which this device lacks"
-                )
-            types = [descriptor_type(k) for k in kinds]
+            types = self._slot_types(kinds)
             if len(types) > self.ctx.caps.max_push_descriptors:
                 limit = self.ctx.caps.max_push_descriptors
                 raise ValueError(
@@ -246,11 +249,7 @@ class Descriptors:
         kinds = tuple(kinds)
         layout = self._pass_layouts.get(kinds)
         if layout is None:
-            if "acceleration_structure" in kinds and not self.ctx.caps.ray_tracing:
-                raise RuntimeError(
-                    "an acceleration_structure slot needs ray tracing, which this device lacks"
-                )
-            types = [descriptor_type(k) for k in kinds]
+            types = self._slot_types(kinds)
             layout = _set_layout(self.device, types, [1] * len(types), 0, None)
             self._pass_layouts[kinds] = layout
         return layout
