@@ -4,7 +4,10 @@
 #include "hash.glsl"
 
 layout(local_size_x = 8, local_size_y = 8) in;
-layout(set = 2, binding = 0, rgba16f) uniform writeonly image2D u_out;
+#ifndef OUT_FORMAT
+#define OUT_FORMAT rgba16f
+#endif
+layout(set = 2, binding = 0, OUT_FORMAT) uniform writeonly image2D u_out;
 
 layout(push_constant) uniform Push {
     vec4 color_a;

@@ -167,16 +167,18 @@ def test_validation_catches_a_plan_without_barriers(vk_ctx):
 
 
 def test_structural_param_change_recompiles(vk_ctx):
-    from himalaya.graph.executor import Executor
-
-    text = (EXAMPLES / "fan_in.yaml").read_text()
-    with Executor(vk_ctx, EXAMPLES / "fan_in.yaml", CompileOptions(viewport=(16, 16))) as ex:
+    with executor(vk_ctx, "fan_in", size=(16, 16)) as ex:
         ex.render(1)
         before = ex.rebuilds
         ex.set_params("tonemap", exposure=1.0)  # uniforms only
         assert ex.rebuilds == before
-        ex.render(1)
-    assert "operator: clamp" in text
+        ex.set_params("gradient", precision="float")  # changes an image format
+        assert ex.rebuilds == before + 1
+        assert ex.plan.resource("ramp").format == "rgba32f"
+        ex.render(2)
+        ramp = ex.readback("ramp")
+    assert ramp.dtype == np.float32
+    np.testing.assert_allclose(ramp[0, :, 0], (np.arange(16) + 0.5) / 16, atol=1e-6)
 
 
 def test_async_compute_matches_single_queue(vk_ctx):

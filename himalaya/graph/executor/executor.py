@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import logging
 import time
-from collections.abc import Mapping
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -21,7 +20,6 @@ from himalaya.graph.compiler import PlanCache
 from himalaya.graph.executor.pass_context import Recording, Setup
 from himalaya.graph.executor.physical import PhysicalResources
 from himalaya.graph.executor.prepared import (
-    QUEUE_ROLE,
     PreparedPass,
     attachment_formats,
     barrier_batch,
@@ -39,7 +37,6 @@ from himalaya.rhi import vk
 from himalaya.rhi.bindless import BLACK
 from himalaya.rhi.commands import TimestampPool, readback_buffer, readback_image
 from himalaya.rhi.context import Context
-from himalaya.rhi.resources import Image
 
 log = logging.getLogger(__name__)
 FRAMES_IN_FLIGHT = 2
@@ -83,6 +80,7 @@ class Executor:
             for h in self._ubo
         ]
         self._passes: dict[str, Pass] = {}
+        self._prepared: list[dict[str, PreparedPass]] = []
         self._phys: PhysicalResources | None = None
         self._submitter: FrameSubmitter | None = None
         self._timestamps: list[TimestampPool] = []
@@ -140,19 +138,12 @@ class Executor:
         overrides = {**self.options.overrides, pass_name: merged}
         structural = set(values) & set(node.cls.Params.structural_fields())
         self.options = replace(self.options, overrides=overrides)
-        if structural or pass_name not in self._passes:
+        if structural:
             self._rebuild()
         else:
             self.wait_idle()
             self._passes[pass_name].set_params(params)
             self._record()
-
-    def set_camera(self, **matrices: np.ndarray) -> None:
-        """Camera matrices in row-by-column notation (``view=V, proj=P``); stored transposed
-        because GLSL reads column-major."""
-        for name, value in matrices.items():
-            value = np.asarray(value, np.float32)
-            self.frame_data[name] = value.T if value.ndim == 2 else value
 
     def readback(self, resource: str | None = None) -> np.ndarray:
         """The resource as the last rendered frame left it (the first output by default)."""
@@ -196,26 +187,24 @@ class Executor:
         nodes = self._state.node_map
         self._phys = PhysicalResources(ctx, plan)
         default = ctx.resources.image(ctx.descriptors.bindless.defaults[BLACK])
-        self._prepared: list[dict[str, PreparedPass]] = [{} for _ in range(FRAMES_IN_FLIGHT)]
+        self._prepared = [{} for _ in range(FRAMES_IN_FLIGHT)]
+        passes: dict[str, Pass] = {}
         for planned in plan.passes:
             node = nodes[planned.name]
             slots = {s.name: s for s in node.slots}
             params = node.cls.Params.model_validate(
                 {**self.doc.spec.passes[node.name].params,
                  **self.options.overrides.get(node.name, {})})
-            instance = self._passes.get(planned.name)
-            if instance is None or type(instance) is not node.cls:
-                instance = node.cls(node.name, params, self._state.settings)
-                colors, depth, samples = attachment_formats(planned, slots, plan)
-                instance.setup(Setup(ctx, push_kinds(planned), colors, depth, samples))
-                self._passes[planned.name] = instance
-            else:
-                instance.set_params(params)
+            # Passes are rebuilt with the plan: setup is cheap (pipelines are cached) and
+            # must see structural parameters and attachment formats afresh.
+            instance = node.cls(node.name, params, self._state.settings)
+            colors, depth, samples = attachment_formats(planned, slots, plan)
+            instance.setup(Setup(ctx, push_kinds(planned), colors, depth, samples))
+            passes[planned.name] = instance
             for parity in range(FRAMES_IN_FLIGHT):
                 self._prepared[parity][planned.name] = prepare_pass(
                     ctx, planned, slots, self._phys, parity, default)
-        for stale in set(self._passes) - {p.name for p in plan.passes}:
-            del self._passes[stale]
+        self._passes = passes
         self._batches = {}
         for parity in range(FRAMES_IN_FLIGHT):
             groups: dict[tuple[int, str, str], list] = {}
@@ -285,7 +274,7 @@ class Executor:
 
     def _teardown(self) -> None:
         self.wait_idle()
-        for per_parity in getattr(self, "_prepared", []):
+        for per_parity in self._prepared:
             for prepared in per_parity.values():
                 prepared.writer.destroy()
         self._prepared = []
@@ -298,15 +287,3 @@ class Executor:
         if self._phys is not None:
             self._phys.destroy()
             self._phys = None
-
-    def image(self, resource: str, history: bool = False) -> Image:
-        """The device image behind a graph resource for the last frame (debug views)."""
-        assert self._phys is not None
-        parity = (self.frame - 1) % FRAMES_IN_FLIGHT
-        return self.ctx.resources.image(self._phys[resource].handle(parity, history))
-
-    def queue_family(self, role: str) -> int:
-        return self.ctx.queues[QUEUE_ROLE[role]].family
-
-    def params(self, pass_name: str) -> Mapping[str, Any]:
-        return self._passes[pass_name].params.model_dump()

@@ -6,12 +6,13 @@ import struct
 from collections.abc import Mapping, Sequence
 from typing import Any, Literal
 
-from himalaya.graph.pass_api import Pass, PassParams, knob
+from himalaya.graph.pass_api import Pass, PassParams, knob, structural
 from himalaya.graph.recording import PassRecording, PassSetup
 from himalaya.graph.registry import register_pass
 from himalaya.graph.slots import ImageDesc, Slot, storage_write
 
 KINDS = {"gradient": 0, "checker": 1, "noise": 2}
+FORMATS = {"half": "rgba16f", "float": "rgba32f"}
 
 
 @register_pass("pattern")
@@ -27,13 +28,20 @@ class Pattern(Pass):
             (1.0, 1.0, 1.0, 1.0), "second colour (linear)")
         cell: int = knob(8, "checker cell size", unit="px", ge=1, le=4096)
         seed: int = knob(0, "noise seed", ge=0, le=2**31)
+        precision: Literal["half", "float"] = structural(
+            "half", "output precision: rgba16f or rgba32f (changes the graph's image format)")
 
     @classmethod
     def declare(cls, params: PassParams, settings: Mapping[str, Any]) -> Sequence[Slot]:
-        return [storage_write("out", ImageDesc("rgba16f"))]
+        assert isinstance(params, Pattern.Params)
+        return [storage_write("out", ImageDesc(FORMATS[params.precision]))]
 
     def setup(self, setup: PassSetup) -> None:
-        self.pipeline = setup.compute("examples/pattern.comp", push_constant_size=44)
+        p = self.params
+        assert isinstance(p, Pattern.Params)
+        self.pipeline = setup.compute(
+            "examples/pattern.comp", defines={"OUT_FORMAT": FORMATS[p.precision]},
+            push_constant_size=44)
 
     def record(self, rec: PassRecording) -> None:
         p = self.params
