@@ -19,7 +19,7 @@ if TYPE_CHECKING:
 
     import networkx as nx
 
-    from himalaya.graph.plan import Barrier, Segment
+    from himalaya.graph.plan import Barrier, Resource, Segment
 
 
 @dataclass(frozen=True)
@@ -94,7 +94,7 @@ class GraphState:
     dag: nx.DiGraph | None = None
     levels: tuple[tuple[str, ...], ...] = ()
     queues: Mapping[str, str] = field(default_factory=dict)
-    resources: Mapping[str, Any] = field(default_factory=dict)  # name -> plan.Resource
+    resources: Mapping[str, Resource] = field(default_factory=dict)
     barriers: tuple[Barrier, ...] = ()
     segments: tuple[Segment, ...] = ()
 

@@ -52,7 +52,10 @@ class Executor:
         *,
         registry: PassRegistry = REGISTRY,
         cache: PlanCache | None = None,
+        timing_interval: int = 16,
     ) -> None:
+        """``timing_interval``: read the GPU timestamps every that many frames (reading
+        them can stall the host on some drivers, lavapipe among them)."""
         if ctx.frames_in_flight != FRAMES_IN_FLIGHT:
             raise ValueError(f"the executor needs {FRAMES_IN_FLIGHT} frames in flight")
         self.ctx = ctx
@@ -85,6 +88,7 @@ class Executor:
         self._submitter: FrameSubmitter | None = None
         self._timestamps: list[TimestampPool] = []
         self._last_ms: dict[str, float] = {}
+        self.timing_interval = max(1, timing_interval)
         self._start = time.perf_counter()
         self._build()
 
@@ -265,6 +269,10 @@ class Executor:
 
     def _collect_timings(self, slot: int) -> None:
         if self.frame < FRAMES_IN_FLIGHT or not self._timestamps:
+            return
+        # both slots are read in consecutive frames, once every interval
+        since = self.frame - FRAMES_IN_FLIGHT
+        if self.timing_interval > 1 and since % self.timing_interval >= FRAMES_IN_FLIGHT:
             return
         ms = self._timestamps[slot].results_ms()
         for p in self._plan.passes:

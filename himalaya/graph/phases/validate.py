@@ -10,7 +10,7 @@ from pydantic import ValidationError
 from himalaya.graph.errors import GraphError, GraphErrors
 from himalaya.graph.expr import ExpressionError, parse_when
 from himalaya.graph.registry import REGISTRY, PassRegistry
-from himalaya.graph.schema import PipelineDoc, split_history
+from himalaya.graph.schema import PipelineDoc, ResourceSpec, split_history
 from himalaya.graph.slots import ImageDesc, Size, Usage
 from himalaya.graph.state import CompileOptions, GraphState, Node, ResourceDecl, Use
 from himalaya.rhi.formats import FORMATS, UnknownFormatError, format_info
@@ -126,10 +126,7 @@ def _check_same_resource_twice(
         seen[key] = u
 
 
-def _apply_overrides(desc: ImageDesc, o: object) -> ImageDesc:
-    from himalaya.graph.schema import ResourceSpec
-
-    assert isinstance(o, ResourceSpec)
+def _apply_overrides(desc: ImageDesc, o: ResourceSpec) -> ImageDesc:
     size = desc.size
     if o.size is not None:
         if o.size == "viewport":
