@@ -1,0 +1,119 @@
+// The glTF metallic-roughness BRDF: Lambert diffuse + Cook-Torrance specular (GGX,
+// height-correlated Smith visibility, Schlick Fresnel), with the numerical guards that
+// keep roughness 0, N.V = 0 and zero-length vectors finite. One source for the raster
+// path, the path tracer and the IBL baker. Checked against float64 numpy references by
+// tests/numerics.
+#ifndef HIMALAYA_BRDF_GLSL
+#define HIMALAYA_BRDF_GLSL
+
+const float PI = 3.14159265358979323846;
+const float INV_PI = 0.31830988618379067154;
+// Perceptual roughness below this turns GGX into a spike that float32 cannot sample or
+// integrate; a mirror is shaded as this (Filament uses the same bound for highp).
+const float MIN_PERCEPTUAL_ROUGHNESS = 0.045;
+// N.V is clamped away from 0 so the visibility term stays finite at grazing angles.
+const float MIN_N_DOT_V = 1e-4;
+
+// Unit vector of v, or `fallback` when v is zero, tiny or not finite.
+vec3 safe_normalize(vec3 v, vec3 fallback) {
+    float len2 = dot(v, v);
+    if (!(len2 > 1e-30) || isinf(len2)) return fallback;
+    return v * inversesqrt(len2);
+}
+vec3 safe_normalize(vec3 v) { return safe_normalize(v, vec3(0.0, 0.0, 1.0)); }
+
+float saturate(float x) { return clamp(x, 0.0, 1.0); }
+
+float perceptual_to_alpha(float perceptual_roughness) {
+    float r = clamp(perceptual_roughness, MIN_PERCEPTUAL_ROUGHNESS, 1.0);
+    return r * r;
+}
+
+// GGX / Trowbridge-Reitz normal distribution, alpha = perceptual roughness squared.
+float D_GGX(float NoH, float alpha) {
+    float a2 = alpha * alpha;
+    float f = (NoH * a2 - NoH) * NoH + 1.0;
+    return a2 / (PI * max(f * f, 1e-30));
+}
+
+// Height-correlated Smith visibility V = G / (4 N.L N.V) (Heitz 2014).
+float V_SmithGGXCorrelated(float NoV, float NoL, float alpha) {
+    float a2 = alpha * alpha;
+    float ggxl = NoV * sqrt((NoL - NoL * a2) * NoL + a2);
+    float ggxv = NoL * sqrt((NoV - NoV * a2) * NoV + a2);
+    return 0.5 / max(ggxv + ggxl, 1e-12);
+}
+
+// Schlick's Fresnel approximation with f90 = 1.
+vec3 F_Schlick(vec3 f0, float VoH) {
+    float m = saturate(1.0 - VoH);
+    float m2 = m * m;
+    float f = m2 * m2 * m;
+    return f + f0 * (1.0 - f);
+}
+float F_Schlick(float f0, float f90, float VoH) {
+    float m = saturate(1.0 - VoH);
+    float m2 = m * m;
+    return f0 + (f90 - f0) * (m2 * m2 * m);
+}
+
+// Specular reflectance at normal incidence and diffuse albedo of a glTF material
+// (dielectric F0 = 0.04, i.e. IOR 1.5).
+vec3 specular_f0(vec3 base_color, float metallic) {
+    return mix(vec3(0.04), base_color, saturate(metallic));
+}
+vec3 diffuse_color(vec3 base_color, float metallic) {
+    return base_color * (1.0 - saturate(metallic));
+}
+
+// Energy lost to single scattering, given the split-sum directional albedo E(N.V, alpha)
+// of the specular lobe with F0 = 1 (dfg.x + dfg.y of the BRDF LUT); the multiple
+// scattering compensation scales the specular lobe by this (Fdez-Aguera 2019, Filament).
+vec3 energy_compensation(vec3 f0, vec2 dfg) {
+    float e = max(dfg.x + dfg.y, 1e-4);
+    return 1.0 + f0 * (1.0 / e - 1.0);
+}
+
+struct BrdfSample {
+    vec3 diffuse;   // BRDF value of the diffuse lobe (already / PI)
+    vec3 specular;  // BRDF value of the specular lobe
+};
+
+// The BRDF for light from L seen from V, for unit N, V, L (L may be under the surface:
+// both lobes are then 0). Multiply by radiance * N.L for the reflected radiance.
+BrdfSample eval_brdf(vec3 N, vec3 V, vec3 L, vec3 base_color, float metallic,
+                     float perceptual_roughness) {
+    BrdfSample s;
+    float NoL = dot(N, L);
+    if (!(NoL > 0.0)) {
+        s.diffuse = vec3(0.0);
+        s.specular = vec3(0.0);
+        return s;
+    }
+    float NoV = max(dot(N, V), MIN_N_DOT_V);
+    vec3 H = safe_normalize(V + L, N);
+    float NoH = saturate(dot(N, H));
+    float VoH = saturate(dot(V, H));
+    float alpha = perceptual_to_alpha(perceptual_roughness);
+    vec3 f0 = specular_f0(base_color, metallic);
+    vec3 F = F_Schlick(f0, VoH);
+    s.specular = D_GGX(NoH, alpha) * V_SmithGGXCorrelated(NoV, NoL, alpha) * F;
+    s.diffuse = (1.0 - F) * diffuse_color(base_color, metallic) * INV_PI;
+    return s;
+}
+
+// The shading normal from a tangent-space normal-map sample n_ts (in [-1, 1]^3) with the
+// vertex normal N and tangent T (w: bitangent sign). Degenerate tangents (zero, parallel
+// to N) fall back to an arbitrary frame around N, and the result is always unit length.
+vec3 perturb_normal(vec3 N, vec4 T, vec3 n_ts, float scale) {
+    N = safe_normalize(N);
+    vec3 t = T.xyz - N * dot(N, T.xyz);
+    vec3 fallback = abs(N.x) < 0.9 ? cross(N, vec3(1.0, 0.0, 0.0)) : cross(N, vec3(0.0, 1.0, 0.0));
+    t = safe_normalize(t, normalize(fallback));
+    float sign_w = T.w < 0.0 ? -1.0 : 1.0;
+    vec3 b = cross(N, t) * sign_w;
+    vec3 n = vec3(n_ts.xy * scale, n_ts.z);
+    return safe_normalize(t * n.x + b * n.y + N * n.z, N);
+}
+
+#endif
