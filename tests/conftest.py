@@ -21,3 +21,19 @@ if str(REPO) not in sys.path:
 
 # GPU fixtures (vk_ctx, the validation guard) serve every test folder.
 pytest_plugins = ["tests.gpu_fixtures"]
+
+
+def _assets_root() -> Path:
+    return Path(os.environ.get("HIMALAYA_ASSETS", REPO.parent / "shared" / "assets"))
+
+
+import pytest  # noqa: E402
+
+
+@pytest.fixture(scope="session")
+def assets() -> Path:
+    """../shared/assets (or $HIMALAYA_ASSETS); tests that need it skip when it is absent."""
+    root = _assets_root()
+    if not root.is_dir():
+        pytest.skip(f"test assets not found at {root} (set HIMALAYA_ASSETS)")
+    return root
