@@ -9,18 +9,51 @@ from __future__ import annotations
 
 import numpy as np
 
+MAX_CASCADES = 4
+
+_FIELDS: list[tuple[str, object, int]] = [
+    ("view", ("<f4", (4, 4)), 0),
+    ("proj", ("<f4", (4, 4)), 64),
+    ("view_proj", ("<f4", (4, 4)), 128),
+    ("inv_view", ("<f4", (4, 4)), 192),
+    ("inv_proj", ("<f4", (4, 4)), 256),
+    ("camera_position", ("<f4", 4), 320),
+    ("viewport", ("<u4", 2), 336),
+    ("frame", "<u4", 344),
+    ("history_frames", "<u4", 348),
+    ("time", "<f4", 352),
+    ("delta_time", "<f4", 356),
+    ("camera_near", "<f4", 360),
+    ("camera_far", "<f4", 364),  # 0: infinite reverse-Z projection
+    # the sun: xyz the direction its light travels, w 1 when the scene has one
+    ("sun_direction", ("<f4", 4), 368),
+    ("sun_radiance", ("<f4", 4), 384),  # rgb: illuminance (lux) times colour
+    ("cascade_view_proj", ("<f4", (MAX_CASCADES, 4, 4)), 400),
+    ("cascade_splits", ("<f4", 4), 656),  # view-space far distance of each cascade
+    # x: cascade count, y: PCF radius in texels, z: blend band (fraction), w: fade start
+    ("shadow_params", ("<f4", 4), 672),
+    # x: constant bias, y: slope bias, z: normal offset in texels, w: shadow map size
+    ("shadow_bias", ("<f4", 4), 688),
+    ("light_count", "<u4", 704),
+    ("env_cubemap", "<u4", 708),  # bindless cubemap indices; 0: black
+    ("irradiance_cubemap", "<u4", 712),
+    ("prefiltered_cubemap", "<u4", 716),
+    ("brdf_lut", "<u4", 720),  # bindless 2D texture index
+    ("prefiltered_mips", "<f4", 724),
+    ("env_intensity", "<f4", 728),
+    ("flags", "<u4", 732),
+    # linear scale from scene radiance to the display's [0, 1]: 1 / (1.2 * 2^EV100)
+    ("exposure", "<f4", 736),
+    ("sun_light", "<u4", 740),  # index + 1 of the sun in the light buffer; 0: no sun
+    ("pad", ("<u4", 2), 744),
+]
+
 GLOBAL_UBO = np.dtype(
     {
-        "names": [
-            "view", "proj", "view_proj", "inv_view", "inv_proj", "camera_position",
-            "viewport", "frame", "history_frames", "time", "delta_time",
-        ],
-        "formats": [
-            ("<f4", (4, 4)), ("<f4", (4, 4)), ("<f4", (4, 4)), ("<f4", (4, 4)),
-            ("<f4", (4, 4)), ("<f4", 4), ("<u4", 2), "<u4", "<u4", "<f4", "<f4",
-        ],
-        "offsets": [0, 64, 128, 192, 256, 320, 336, 344, 348, 352, 356],
-        "itemsize": 368,
+        "names": [f[0] for f in _FIELDS],
+        "formats": [f[1] for f in _FIELDS],
+        "offsets": [f[2] for f in _FIELDS],
+        "itemsize": 752,
     }
 )
 
@@ -29,4 +62,6 @@ def default_frame_data() -> np.ndarray:
     data = np.zeros((), GLOBAL_UBO)
     for m in ("view", "proj", "view_proj", "inv_view", "inv_proj"):
         data[m] = np.eye(4, dtype=np.float32)
+    data["env_intensity"] = 1.0
+    data["exposure"] = 1.0
     return data

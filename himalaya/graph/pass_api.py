@@ -10,7 +10,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from himalaya.graph.slots import Slot
 
 if TYPE_CHECKING:
-    from himalaya.graph.recording import PassRecording, PassSetup
+    from himalaya.graph.recording import FrameUpdate, PassRecording, PassSetup
 
 PassKind = Literal["graphics", "compute", "ray_tracing", "transfer"]
 
@@ -60,6 +60,8 @@ class Pass:
     requires: ClassVar[tuple[str, ...]] = ()
     # A pass with side effects (writes outside the graph) is never culled.
     side_effects: ClassVar[bool] = False
+    # A graphics pass that opens its own rendering scopes (e.g. one per shadow cascade).
+    manual_rendering: ClassVar[bool] = False
     Params: ClassVar[type[PassParams]] = PassParams
 
     def __init__(self, name: str, params: PassParams, settings: Mapping[str, Any]) -> None:
@@ -76,6 +78,10 @@ class Pass:
 
     def record(self, rec: PassRecording) -> None:
         raise NotImplementedError(f"pass type '{self.type_name}' does not record")
+
+    def frame_update(self, frame: FrameUpdate) -> None:
+        """Per-frame host work before the frame is submitted: write what this pass owns in
+        the GlobalUBO (``frame.data``), from the camera and the scene. Keep it cheap."""
 
     def set_params(self, params: PassParams) -> None:
         """Non-structural parameter change: takes effect from the next recorded frame."""

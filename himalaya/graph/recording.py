@@ -6,7 +6,19 @@ compiler imports pass modules without a GPU.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any, Protocol
+
+
+@dataclass
+class FrameUpdate:
+    """What `Pass.frame_update` sees: the GlobalUBO record being filled for this frame,
+    the camera (a himalaya.scene.camera.View, or None), the GPU scene (or None)."""
+
+    data: Any
+    camera: Any
+    scene: Any
+    viewport: tuple[int, int]
 
 
 class PassSetup(Protocol):
@@ -15,6 +27,11 @@ class PassSetup(Protocol):
     @property
     def ctx(self) -> Any: ...
 
+    scene: Any
+    settings: Any
+
+    def wired(self, slot: str) -> bool: ...
+
     def compute(
         self, shader: str, *, defines: dict[str, str] | None = None, push_constant_size: int = 0
     ) -> Any: ...
@@ -22,7 +39,7 @@ class PassSetup(Protocol):
     def graphics(
         self,
         vert: str,
-        frag: str,
+        frag: str | None,
         *,
         defines: dict[str, str] | None = None,
         push_constant_size: int = 0,
@@ -53,3 +70,19 @@ class PassRecording(Protocol):
     def dispatch_image(self, slot: str, local: tuple[int, int] = (8, 8)) -> None: ...
 
     def draw(self, vertex_count: int, instance_count: int = 1) -> None: ...
+
+    scene: Any
+
+    def image(self, slot: str) -> Any: ...
+
+    def buffer(self, slot: str) -> Any: ...
+
+    def draw_indexed_indirect_count(
+        self, slot: str, offset: int, count_offset: int, max_draws: int
+    ) -> None: ...
+
+    def set_depth_bias(self, constant: float, slope: float) -> None: ...
+
+    def compute_barrier(self) -> None: ...
+
+    def depth_layer(self, slot: str, layer: int) -> Any: ...

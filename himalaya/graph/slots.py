@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import StrEnum
-from typing import Literal
+from typing import Any, Literal
 
 
 class Usage(StrEnum):
@@ -165,7 +165,8 @@ class Slot:
     formats: tuple[str, ...] | None = None
     history: bool = False
     optional: bool = False
-    sampler: str = "linear_clamp"
+    # a named sampler ("linear_clamp", ...) or a himalaya.rhi.desc.SamplerDesc
+    sampler: Any = "linear_clamp"
     load: LoadOp = "clear"
     clear: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
     resolve_of: str | None = None

@@ -2,6 +2,8 @@
 #ifndef HIMALAYA_FRAME_GLSL
 #define HIMALAYA_FRAME_GLSL
 
+#define MAX_CASCADES 4
+
 layout(set = 0, binding = 0, std140) uniform GlobalUBO {
     mat4 view;
     mat4 proj;
@@ -15,6 +17,26 @@ layout(set = 0, binding = 0, std140) uniform GlobalUBO {
     uint history_frames;
     float time;
     float delta_time;
+    float camera_near;
+    float camera_far;  // 0: infinite reverse-Z projection
+    vec4 sun_direction;  // xyz: direction the light travels; w: 1 when there is a sun
+    vec4 sun_radiance;   // rgb: illuminance (lux) times colour
+    mat4 cascade_view_proj[MAX_CASCADES];
+    vec4 cascade_splits;
+    vec4 shadow_params;  // x: cascade count, y: PCF radius (texels), z: blend band, w: fade start
+    vec4 shadow_bias;    // x: constant, y: slope, z: normal offset (texels), w: map size
+    uint light_count;
+    uint env_cubemap;
+    uint irradiance_cubemap;
+    uint prefiltered_cubemap;
+    uint brdf_lut;
+    float prefiltered_mips;
+    float env_intensity;
+    uint flags;
+    float exposure;  // scene radiance to display: 1 / (1.2 * 2^EV100)
+    uint sun_light;  // index + 1 of the sun in the light buffer (lit with shadows); 0: none
+    uint pad0;
+    uint pad1;
 } g_frame;
 
 #endif

@@ -1,13 +1,14 @@
 #version 460
 // Exposure and tonemapping of linear HDR radiance into a display-referred sRGB image.
 #include "color.glsl"
+#include "frame.glsl"
 
 layout(local_size_x = 8, local_size_y = 8) in;
 layout(set = 2, binding = 0) uniform sampler2D u_color;
 layout(set = 2, binding = 1, rgba8) uniform writeonly image2D u_ldr;
 
 layout(push_constant) uniform Push {
-    float exposure_scale;  // 2^EV
+    float exposure_scale;  // 2^EV compensation, on top of the frame's exposure
     uint op;               // 0 = ACES fitted, 1 = clamp (no curve)
 } pc;
 
@@ -16,7 +17,7 @@ void main() {
     ivec2 size = imageSize(u_ldr);
     if (any(greaterThanEqual(p, size))) return;
     vec4 hdr = texelFetch(u_color, p, 0);
-    vec3 c = sanitize(hdr.rgb) * pc.exposure_scale;
+    vec3 c = sanitize(hdr.rgb) * (pc.exposure_scale * g_frame.exposure);
     vec3 mapped = pc.op == 0u ? aces_fitted(c) : clamp(c, 0.0, 1.0);
     imageStore(u_ldr, p, vec4(linear_to_srgb(mapped), 1.0));
 }

@@ -20,4 +20,24 @@ void main() {
     o.v[k++] = float(g_frame.history_frames);
     o.v[k++] = g_frame.time;
     o.v[k++] = g_frame.delta_time;
+    o.v[k++] = g_frame.camera_near;
+    o.v[k++] = g_frame.camera_far;
+    for (int i = 0; i < 4; ++i) o.v[k++] = g_frame.sun_direction[i];
+    for (int i = 0; i < 4; ++i) o.v[k++] = g_frame.sun_radiance[i];
+    for (int i = 0; i < 4; ++i) for (int c = 0; c < 4; ++c) for (int r = 0; r < 4; ++r) o.v[k++] = g_frame.cascade_view_proj[i][c][r];
+    for (int i = 0; i < 4; ++i) o.v[k++] = g_frame.cascade_splits[i];
+    for (int i = 0; i < 4; ++i) o.v[k++] = g_frame.shadow_params[i];
+    for (int i = 0; i < 4; ++i) o.v[k++] = g_frame.shadow_bias[i];
+    o.v[k++] = float(g_frame.light_count);
+    o.v[k++] = float(g_frame.env_cubemap);
+    o.v[k++] = float(g_frame.irradiance_cubemap);
+    o.v[k++] = float(g_frame.prefiltered_cubemap);
+    o.v[k++] = float(g_frame.brdf_lut);
+    o.v[k++] = g_frame.prefiltered_mips;
+    o.v[k++] = g_frame.env_intensity;
+    o.v[k++] = float(g_frame.flags);
+    o.v[k++] = g_frame.exposure;
+    o.v[k++] = float(g_frame.sun_light);
+    o.v[k++] = float(g_frame.pad0);
+    o.v[k++] = float(g_frame.pad1);
 }

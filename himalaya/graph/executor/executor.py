@@ -30,6 +30,7 @@ from himalaya.graph.executor.submit import FrameSubmitter
 from himalaya.graph.frame_data import GLOBAL_UBO, default_frame_data
 from himalaya.graph.pass_api import Pass
 from himalaya.graph.plan import Plan
+from himalaya.graph.recording import FrameUpdate
 from himalaya.graph.registry import REGISTRY, PassRegistry
 from himalaya.graph.schema import PipelineDoc, load_pipeline
 from himalaya.graph.state import CompileOptions
@@ -53,8 +54,12 @@ class Executor:
         registry: PassRegistry = REGISTRY,
         cache: PlanCache | None = None,
         timing_interval: int = 16,
+        scene: Any = None,
+        camera: Any = None,
     ) -> None:
-        """``timing_interval``: read the GPU timestamps every that many frames (reading
+        """``scene``: a GpuScene whose buffers the scene passes draw; ``camera``: a
+        himalaya.scene.camera.View (or None for identity matrices).
+        ``timing_interval``: read the GPU timestamps every that many frames (reading
         them can stall the host on some drivers, lavapipe among them)."""
         if ctx.frames_in_flight != FRAMES_IN_FLIGHT:
             raise ValueError(f"the executor needs {FRAMES_IN_FLIGHT} frames in flight")
@@ -66,6 +71,8 @@ class Executor:
         )
         self.registry = registry
         self.cache = cache or PlanCache(registry)
+        self.scene = scene
+        self.camera = camera
         self.frame = 0  # frames since the last rebuild: the history is valid when > 0
         self.total_frames = 0
         self.rebuilds = 0
@@ -116,10 +123,30 @@ class Executor:
         fd["time"] = now
         fd["frame"] = self.total_frames
         fd["history_frames"] = self.frame
+        if self.camera is not None:
+            self._write_camera(fd)
+        update = FrameUpdate(fd, self.camera, self.scene, self._plan.viewport)
+        for instance in self._passes.values():
+            instance.frame_update(update)
         self._ubo_views[slot][0] = fd
         self._submitter.submit(slot)
         self.frame += 1
         self.total_frames += 1
+
+    def set_view(self, camera: Any) -> None:
+        """The camera for the next frames (a himalaya.scene.camera.View)."""
+        self.camera = camera
+
+    def _write_camera(self, fd: np.ndarray) -> None:
+        c = self.camera
+        fd["view"] = c.view.T
+        fd["proj"] = c.proj.T
+        fd["view_proj"] = c.view_proj.T
+        fd["inv_view"] = np.linalg.inv(c.view).T
+        fd["inv_proj"] = np.linalg.inv(c.proj).T
+        fd["camera_position"] = (*c.position, 1.0)
+        fd["camera_near"] = c.near
+        fd["camera_far"] = c.far or 0.0
 
     def wait_idle(self) -> None:
         if self._submitter is not None:
@@ -146,7 +173,10 @@ class Executor:
             self._rebuild()
         else:
             self.wait_idle()
-            self._passes[pass_name].set_params(params)
+            instance = self._passes[pass_name]
+            instance.set_params(params)
+            planned = self._plan.pass_(pass_name)
+            self._setup(instance, planned, {s.name: s for s in node.slots})
             self._record()
 
     def readback(self, resource: str | None = None) -> np.ndarray:
@@ -202,12 +232,12 @@ class Executor:
             # Passes are rebuilt with the plan: setup is cheap (pipelines are cached) and
             # must see structural parameters and attachment formats afresh.
             instance = node.cls(node.name, params, self._state.settings)
-            colors, depth, samples = attachment_formats(planned, slots, plan)
-            instance.setup(Setup(ctx, push_kinds(planned), colors, depth, samples))
+            self._setup(instance, planned, slots)
             passes[planned.name] = instance
             for parity in range(FRAMES_IN_FLIGHT):
                 self._prepared[parity][planned.name] = prepare_pass(
-                    ctx, planned, slots, self._phys, parity, default)
+                    ctx, planned, slots, self._phys, parity, default,
+                    manual_rendering=node.cls.manual_rendering)
         self._passes = passes
         self._batches = {}
         for parity in range(FRAMES_IN_FLIGHT):
@@ -225,6 +255,12 @@ class Executor:
         self.rebuilds += 1
         log.info("built plan %s: %d passes, %d barriers, %d resources", plan.pipeline,
                  len(plan.passes), len(plan.barriers), len(plan.resources))
+
+    def _setup(self, instance: Pass, planned: Any, slots: dict[str, Any]) -> None:
+        colors, depth, samples = attachment_formats(planned, slots, self._plan)
+        wired = frozenset(s.slot for s in planned.slots if s.resource is not None)
+        instance.setup(Setup(self.ctx, push_kinds(planned), colors, depth, samples,
+                             wired=wired, scene=self.scene, settings=self._state.settings))
 
     def _record(self) -> None:
         assert self._submitter is not None
@@ -261,7 +297,7 @@ class Executor:
         if prepared.scope is not None:
             prepared.scope.begin(cmd)
         self._passes[name].record(
-            Recording(self.ctx, cmd, slot, prepared.writer, prepared.extents))
+            Recording(self.ctx, cmd, slot, prepared.writer, prepared.resources, self.scene))
         if prepared.scope is not None:
             prepared.scope.end(cmd)
         ts.write(cmd, 2 * index + 1, "ALL_COMMANDS")

@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from typing import Any
 
 from himalaya.rhi import vk
 from himalaya.rhi.context import Context
 from himalaya.rhi.pipelines import GraphicsDesc, Pipeline
+from himalaya.rhi.rendering import DepthAttachment, RenderingScope
+from himalaya.rhi.resources import Buffer, Image
 
 
 class Setup:
@@ -19,16 +23,27 @@ class Setup:
         color_formats: tuple[str, ...],
         depth_format: str | None,
         samples: int,
+        *,
+        wired: frozenset[str] = frozenset(),
+        scene: Any = None,
+        settings: Mapping[str, Any] | None = None,
     ) -> None:
         self._ctx = ctx
         self.push_kinds = push_kinds
         self.color_formats = color_formats
         self.depth_format = depth_format
         self.samples = samples
+        self._wired = wired
+        self.scene = scene
+        self.settings = settings or {}
 
     @property
     def ctx(self) -> Context:
         return self._ctx
+
+    def wired(self, slot: str) -> bool:
+        """False for an optional slot the pipeline file left unconnected."""
+        return slot in self._wired
 
     def compute(
         self, shader: str, *, defines: dict[str, str] | None = None, push_constant_size: int = 0
@@ -39,7 +54,7 @@ class Setup:
     def graphics(
         self,
         vert: str,
-        frag: str,
+        frag: str | None,
         *,
         defines: dict[str, str] | None = None,
         push_constant_size: int = 0,
@@ -47,15 +62,16 @@ class Setup:
     ) -> Pipeline:
         desc.setdefault("depth_test", self.depth_format is not None)
         desc.setdefault("depth_write", self.depth_format is not None)
+        desc.setdefault("color_formats", self.color_formats)
         return self._ctx.pipelines.graphics(GraphicsDesc(
-            vert=vert, frag=frag, defines=defines, color_formats=self.color_formats,
-            depth_format=self.depth_format, samples=self.samples, push_kinds=self.push_kinds,
+            vert=vert, frag=frag, defines=defines, depth_format=self.depth_format,
+            samples=self.samples, push_kinds=self.push_kinds,
             push_constant_size=push_constant_size, bound_set=True, **desc,
         ))
 
 
 class Recording:
-    """Records one pass into one command buffer, for one frame parity."""
+    """Records one pass into one command buffer, for one frame slot (= temporal parity)."""
 
     def __init__(
         self,
@@ -63,25 +79,40 @@ class Recording:
         cmd: Any,
         frame_slot: int,
         descriptors: Any,
-        extents: dict[str, tuple[int, int]],
+        resources: dict[str, Image | Buffer],
+        scene: Any = None,
     ) -> None:
         self._ctx = ctx
         self._cmd = cmd
         self._slot = frame_slot
         self._descriptors = descriptors
-        self._extents = extents
-        self._bound: Any = None
+        self._resources = resources
+        self.scene = scene
 
     @property
     def cmd(self) -> Any:
         return self._cmd
 
-    def extent(self, slot: str) -> tuple[int, int]:
+    def _get(self, slot: str) -> Image | Buffer:
         try:
-            return self._extents[slot]
+            return self._resources[slot]
         except KeyError:
-            wired = ", ".join(self._extents)
-            raise KeyError(f"no image wired to slot '{slot}' (images: {wired})") from None
+            wired = ", ".join(self._resources)
+            raise KeyError(f"nothing is wired to slot '{slot}' (wired: {wired})") from None
+
+    def image(self, slot: str) -> Image:
+        obj = self._get(slot)
+        assert isinstance(obj, Image), f"slot '{slot}' is a buffer"
+        return obj
+
+    def buffer(self, slot: str) -> Buffer:
+        obj = self._get(slot)
+        assert isinstance(obj, Buffer), f"slot '{slot}' is an image"
+        return obj
+
+    def extent(self, slot: str) -> tuple[int, int]:
+        d = self.image(slot).desc
+        return (d.width, d.height)
 
     def bind(self, pipeline: Pipeline) -> None:
         pipeline.bind(self._cmd)
@@ -89,7 +120,6 @@ class Recording:
             self._cmd, pipeline.bind_point, pipeline.layout, self._slot
         )
         self._descriptors.push(self._cmd, pipeline.bind_point, pipeline.layout)
-        self._bound = pipeline
 
     def push_constants(self, pipeline: Pipeline, data: bytes) -> None:
         buf = vk.ffi.new("char[]", bytes(data))  # copied by the driver at record time
@@ -106,3 +136,42 @@ class Recording:
 
     def draw(self, vertex_count: int, instance_count: int = 1) -> None:
         vk.lib.vkCmdDraw(self._cmd, vertex_count, instance_count, 0, 0)
+
+    def draw_indexed_indirect_count(
+        self, slot: str, offset: int, count_offset: int, max_draws: int
+    ) -> None:
+        """Indirect commands and their count both from the buffer wired to ``slot``."""
+        buf = self.buffer(slot).vk
+        vk.lib.vkCmdDrawIndexedIndirectCount(
+            self._cmd, buf, offset, buf, count_offset, max_draws, 20)
+
+    def set_depth_bias(self, constant: float, slope: float) -> None:
+        vk.lib.vkCmdSetDepthBias(self._cmd, constant, 0.0, slope)
+
+    def compute_barrier(self) -> None:
+        """Orders this pass's own compute writes before its next dispatch reads them
+        (a hazard inside one pass, which the graph cannot see)."""
+        b = vk.ffi.new("VkMemoryBarrier2*")
+        b.sType = vk.VK_STRUCTURE_TYPE_MEMORY_BARRIER_2
+        b.srcStageMask = b.dstStageMask = vk.VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT
+        b.srcAccessMask = vk.VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT
+        b.dstAccessMask = (vk.VK_ACCESS_2_SHADER_STORAGE_READ_BIT
+                           | vk.VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT)
+        dep = vk.ffi.new("VkDependencyInfo*")
+        dep.sType = vk.VK_STRUCTURE_TYPE_DEPENDENCY_INFO
+        dep.memoryBarrierCount = 1
+        dep.pMemoryBarriers = b
+        vk.lib.vkCmdPipelineBarrier2(self._cmd, dep)
+
+    @contextmanager
+    def depth_layer(self, slot: str, layer: int) -> Iterator[None]:
+        """Render into one layer of the depth image wired to ``slot`` (a pass that sets
+        ``manual_rendering`` opens its own scopes, e.g. one per shadow cascade)."""
+        img = self.image(slot)
+        scope = RenderingScope(img.desc.width, img.desc.height, (),
+                               DepthAttachment(img.layer_view(layer), load="clear", clear=0.0))
+        scope.begin(self._cmd)
+        try:
+            yield
+        finally:
+            scope.end(self._cmd)

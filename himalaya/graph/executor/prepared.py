@@ -13,7 +13,7 @@ from himalaya.rhi.barriers import BarrierBatch, BufferBarrier, ImageBarrier
 from himalaya.rhi.context import Context
 from himalaya.rhi.pass_descriptors import PassDescriptorSet
 from himalaya.rhi.rendering import ColorAttachment, DepthAttachment, RenderingScope
-from himalaya.rhi.resources import Image
+from himalaya.rhi.resources import Buffer, Image
 
 QUEUE_ROLE = {"graphics": "graphics", "async_compute": "compute"}
 
@@ -24,7 +24,7 @@ class PreparedPass:
     slots: dict[str, Slot]
     writer: PassDescriptorSet
     scope: RenderingScope | None
-    extents: dict[str, tuple[int, int]]
+    resources: dict[str, Image | Buffer]  # wired slot -> the object bound this parity
 
 
 def push_kinds(planned: PlannedPass) -> tuple[str, ...]:
@@ -38,24 +38,26 @@ def prepare_pass(
     phys: PhysicalResources,
     parity: int,
     default_image: Image,
+    *,
+    manual_rendering: bool = False,
 ) -> PreparedPass:
     writer = PassDescriptorSet(ctx, push_kinds(planned))
-    extents: dict[str, tuple[int, int]] = {}
+    wired: dict[str, Image | Buffer] = {}
     views: dict[str, Image] = {}
     for ps in planned.slots:
         slot = slots[ps.slot]
         obj: Any = default_image
         if ps.resource is not None:
             obj = ctx.resources.get(phys[ps.resource].handle(parity, ps.history))
+            wired[ps.slot] = obj
             if isinstance(obj, Image):
-                extents[ps.slot] = (obj.desc.width, obj.desc.height)
                 views[ps.slot] = obj
         if ps.binding is not None:
-            writer.update(ps.binding, obj, sampler=slot.sampler)
+            writer.update(ps.binding, obj, sampler=ctx.resources.sampler(slot.sampler))
     scope = None
-    if planned.kind == "graphics":
+    if planned.kind == "graphics" and not manual_rendering:
         scope = _scope(planned, slots, views)
-    return PreparedPass(planned, slots, writer, scope, extents)
+    return PreparedPass(planned, slots, writer, scope, wired)
 
 
 def _scope(planned: PlannedPass, slots: dict[str, Slot], views: dict[str, Image]) -> RenderingScope:

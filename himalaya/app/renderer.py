@@ -1,0 +1,212 @@
+"""The Python API for rendering a scene with a pipeline file: what the CLI, scripts and
+notebooks use. It connects a scene, an environment and a camera to the graph executor;
+it knows no pass (each pass takes what it needs from the scene and the frame data)."""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from himalaya.app.errors import UsageError
+from himalaya.app.exposure import exposure_scale
+from himalaya.graph.state import CompileOptions
+from himalaya.scene.scene_data import Light, SceneData
+
+log = logging.getLogger("himalaya.app")
+DEFAULT_PIPELINE = Path(__file__).resolve().parents[2] / "pipelines" / "raster.yaml"
+# the sun of the procedural sky for scenes without a directional light: 40 degrees up
+DEFAULT_SUN = np.array([-0.45, -0.64, -0.62])
+
+
+def load_scene(scene: str | Path | SceneData | None) -> SceneData:
+    if isinstance(scene, SceneData):
+        return scene
+    if scene is None:
+        from himalaya.scene.default_scene import default_scene
+
+        return default_scene()
+    from himalaya.scene.gltf import load_gltf
+    from himalaya.scene.gltf.errors import SceneError
+
+    try:
+        return load_gltf(Path(scene))
+    except SceneError as exc:
+        raise UsageError(str(exc)) from None
+
+
+class Renderer:
+    """``env``: ``"sky"`` (a procedural daylight sky matching the scene's sun), a Radiance
+    .hdr file, or None for no environment. ``camera``: index of a glTF camera, or None to
+    frame the scene's bounds (the first glTF camera is used when the scene has one)."""
+
+    def __init__(
+        self,
+        scene: str | Path | SceneData | None = None,
+        pipeline: str | Path = DEFAULT_PIPELINE,
+        *,
+        size: tuple[int, int] = (1280, 720),
+        env: str | Path | None = "sky",
+        camera: int | None = None,
+        overrides: dict[str, dict[str, Any]] | None = None,
+        ctx: Any = None,
+        env_size: int = 256,
+    ) -> None:
+        from himalaya.graph.executor import Executor
+        from himalaya.rhi.context import Context
+        from himalaya.scene.gpu.gpu_scene import GpuScene
+        from himalaya.scene.gpu.textures import SceneTextures
+
+        self.scene = load_scene(scene)
+        self._own_ctx = ctx is None
+        self.ctx = ctx or Context.create()
+        self.size = size
+        self._textures = SceneTextures()
+        self.gpu_scene = GpuScene(self.ctx, self.scene, self._textures)
+        self.ibl = None
+        self.sun: Light | None = None
+        try:
+            self._setup_lighting(env, env_size)
+            features = set(self.scene.features())
+            if self.ibl is not None:
+                features.add("environment")
+            if self.ctx.caps.ray_tracing:
+                features.add("ray_tracing")
+            settings = {"scene_draws": self.gpu_scene.draw_count}
+            options = CompileOptions(viewport=size, features=frozenset(features),
+                                     overrides=overrides or {}, settings=settings)
+            self.executor = Executor(self.ctx, pipeline, options, scene=self.gpu_scene,
+                                     camera=self._camera(camera))
+        except Exception:
+            self._destroy_scene()
+            raise
+        self._write_static_frame_data()
+
+    # -- public API ------------------------------------------------------------------------
+
+    @property
+    def plan(self) -> Any:
+        return self.executor.plan
+
+    def render(self, frames: int = 1) -> np.ndarray:
+        """The display image (the pipeline's first output) after ``frames`` frames."""
+        self.executor.render(frames)
+        return self.executor.readback()
+
+    def render_hdr(self, frames: int = 1) -> np.ndarray:
+        """Linear HDR radiance before exposure and tonemapping: (h, w, 4) float32."""
+        self.executor.render(frames)
+        return self.executor.readback(self.hdr_resource())
+
+    def hdr_resource(self) -> str:
+        """The resource the tonemap pass reads."""
+        for p in self.plan.passes:
+            if p.type == "tonemap":
+                for s in p.slots:
+                    if s.slot == "color" and s.resource:
+                        return s.resource
+        raise UsageError(f"pipeline {self.plan.file} has no tonemap pass to take HDR from")
+
+    def set(self, pass_name: str, **values: Any) -> None:
+        self.executor.set_params(pass_name, **values)
+
+    def resize(self, size: tuple[int, int]) -> None:
+        self.size = size
+        self.executor.set_view(self._camera(None))
+        self.executor.resize(size)
+
+    def timings_ms(self) -> dict[str, float]:
+        return self.executor.timings_ms()
+
+    def close(self) -> None:
+        if getattr(self, "executor", None) is not None:
+            self.executor.destroy()
+            self.executor = None  # type: ignore[assignment]
+        self._destroy_scene()
+        if self._own_ctx and self.ctx is not None:
+            self.ctx.destroy()
+            self.ctx = None
+
+    def __enter__(self) -> Renderer:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # -- internals ---------------------------------------------------------------------------
+
+    def _camera(self, index: int | None) -> Any:
+        from himalaya.scene.camera import framing_view, scene_view
+
+        aspect = self.size[0] / self.size[1]
+        if index is not None:
+            if not 0 <= index < len(self.scene.cameras):
+                raise UsageError(
+                    f"camera {index} does not exist (the scene has {len(self.scene.cameras)})")
+            return scene_view(self.scene.cameras[index], aspect)
+        if self.scene.cameras:
+            return scene_view(self.scene.cameras[0], aspect)
+        return framing_view(self.scene, aspect)
+
+    def _setup_lighting(self, env: str | Path | None, env_size: int) -> None:
+        from himalaya.scene.environment import load_hdr, procedural_sky
+
+        suns = [light for light in self.scene.lights if light.type == "directional"]
+        self.sun = suns[0] if suns else None
+        if env is None:
+            return
+        if str(env) == "sky":
+            direction = self.sun.direction if self.sun is not None else DEFAULT_SUN
+            equirect, sun_light = procedural_sky(direction, width=4 * env_size // 2,
+                                                 height=env_size)
+            if self.scene.source == "builtin:default" and self.sun is not None:
+                # the default scene's sun is the sky's: same colour and illuminance
+                self.sun = replace(self.sun, color=tuple(sun_light.color),
+                                   intensity=float(sun_light.illuminance))
+        else:
+            try:
+                equirect = load_hdr(Path(env))
+            except ValueError as exc:
+                raise UsageError(str(exc)) from None
+        from himalaya.scene.ibl.baker import IBLBaker
+
+        cube = max(16, 1 << int(math.log2(max(16, env_size))))
+        self.ibl = IBLBaker(self.ctx).bake_cached(
+            equirect, cube_size=cube, irradiance_size=max(8, cube // 8))
+        self._env_mean = float(np.mean(equirect))
+
+    def _write_static_frame_data(self) -> None:
+        fd = self.executor.frame_data
+        fd["light_count"] = len(self.scene.lights)
+        sun_lux = 0.0
+        if self.sun is not None:
+            index = next(i for i, light in enumerate(self.scene.lights)
+                         if light.type == "directional")
+            fd["sun_light"] = index + 1
+            fd["sun_direction"] = (*self.sun.direction, 1.0)
+            fd["sun_radiance"] = (*(np.asarray(self.sun.color) * self.sun.intensity), 0.0)
+            sun_lux = self.sun.intensity
+        if self.ibl is not None:
+            fd["env_cubemap"] = self.ibl.environment_index
+            fd["irradiance_cubemap"] = self.ibl.irradiance_index
+            fd["prefiltered_cubemap"] = self.ibl.prefiltered_index
+            fd["brdf_lut"] = self.ibl.brdf_lut_index
+            fd["prefiltered_mips"] = self.ibl.prefiltered_mips - 1
+        env_irradiance = math.pi * self._env_mean if self.ibl is not None else 0.0
+        fd["exposure"] = exposure_scale(sun_lux + env_irradiance)
+
+    def _destroy_scene(self) -> None:
+        if self.ctx is None:
+            return
+        self.ctx.wait_idle()
+        if self.ibl is not None:
+            self.ibl.destroy(self.ctx)
+            self.ibl = None
+        if getattr(self, "gpu_scene", None) is not None:
+            self.gpu_scene.destroy()
+            self.gpu_scene = None  # type: ignore[assignment]
+        self._textures.destroy()

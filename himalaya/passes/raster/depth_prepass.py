@@ -1,0 +1,73 @@
+"""Depth and normal prepass, multisampled; the forward pass then shades with depth EQUAL."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from himalaya.graph.pass_api import Pass, PassParams, structural
+from himalaya.graph.recording import PassRecording, PassSetup
+from himalaya.graph.registry import register_pass
+from himalaya.graph.slots import (
+    ImageDesc,
+    Slot,
+    Usage,
+    buffer_read,
+    color_attachment,
+    depth_attachment,
+)
+from himalaya.passes.raster.common import (
+    VERTEX_ATTRIBUTES,
+    VERTEX_BINDINGS,
+    draw_buckets,
+    msaa,
+    scene_draws,
+)
+from himalaya.scene.gpu.build import CULL_MODES
+
+
+@register_pass("depth_prepass")
+class DepthPrepass(Pass):
+    """``masked: true`` draws the alpha-masked buckets into the depth and normal an
+    opaque prepass wrote (pipeline files run it only ``when: alpha_mask``)."""
+
+    kind = "graphics"
+
+    class Params(PassParams):
+        masked: bool = structural(
+            False, "draw the alpha-masked materials (loading the opaque prepass's results)")
+
+    @classmethod
+    def declare(cls, params: PassParams, settings: Mapping[str, Any]) -> Sequence[Slot]:
+        assert isinstance(params, DepthPrepass.Params)
+        samples = msaa(settings)
+        load = "load" if params.masked else "clear"
+        describe = not params.masked
+        return [
+            buffer_read("commands", usage=Usage.INDIRECT),
+            depth_attachment("depth", ImageDesc("d32f", samples=samples) if describe else None,
+                             load=load),
+            color_attachment("normal",
+                             ImageDesc("rgba16f", samples=samples) if describe else None,
+                             load=load, clear=(0.0, 0.0, 0.0, 0.0)),
+        ]
+
+    def setup(self, setup: PassSetup) -> None:
+        p = self.params
+        assert isinstance(p, DepthPrepass.Params)
+        defines = {"ALPHA_MASK_TEST": "1"} if p.masked else None
+        self.alpha = ("MASK",) if p.masked else ("OPAQUE",)
+        self.draws = scene_draws(setup.settings)
+        self.pipelines = {
+            cull: setup.graphics(
+                "raster/mesh.vert", "raster/prepass.frag", defines=defines, cull=cull,
+                vertex_bindings=VERTEX_BINDINGS, vertex_attributes=VERTEX_ATTRIBUTES,
+                name=f"prepass:{cull}{':masked' if p.masked else ''}")
+            for cull in CULL_MODES
+        }
+
+    def record(self, rec: PassRecording) -> None:
+        if rec.scene is None:
+            return
+        rec.scene.bind_geometry(rec.cmd)
+        draw_buckets(rec, self.pipelines, self.alpha, 0, self.draws)

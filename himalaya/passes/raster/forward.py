@@ -1,0 +1,101 @@
+"""Forward lighting: PBR with the sun's cascaded shadows, punctual lights and IBL."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from himalaya.graph.pass_api import Pass, PassParams
+from himalaya.graph.recording import PassRecording, PassSetup
+from himalaya.graph.registry import register_pass
+from himalaya.graph.slots import (
+    ImageDesc,
+    Slot,
+    Usage,
+    buffer_read,
+    color_attachment,
+    depth_read,
+    sampled,
+)
+from himalaya.passes.raster.common import (
+    VERTEX_ATTRIBUTES,
+    VERTEX_BINDINGS,
+    draw_buckets,
+    msaa,
+    scene_draws,
+)
+from himalaya.rhi.desc import SamplerDesc
+from himalaya.scene.gpu.build import CULL_MODES
+
+# reverse-Z: a point is lit when its depth is at least the occluder's
+SHADOW_SAMPLER = SamplerDesc(min_filter="linear", mag_filter="linear", mip_filter="nearest",
+                             wrap_u="clamp", wrap_v="clamp", compare_op="GREATER_OR_EQUAL")
+
+
+@register_pass("forward")
+class Forward(Pass):
+    """Shades opaque and alpha-masked surfaces once per sample (depth EQUAL after the
+    prepass). Without a shadow map wired, the sun lights everything."""
+
+    kind = "graphics"
+
+    @classmethod
+    def declare(cls, params: PassParams, settings: Mapping[str, Any]) -> Sequence[Slot]:
+        return [
+            buffer_read("commands", usage=Usage.INDIRECT),
+            depth_read("depth"),
+            sampled("shadow_map", optional=True, sampler=SHADOW_SAMPLER),
+            color_attachment("color", ImageDesc("rgba16f", samples=msaa(settings)),
+                             clear=(0.0, 0.0, 0.0, 0.0)),
+        ]
+
+    alpha_modes: tuple[str, ...] = ("OPAQUE", "MASK")
+
+    def pipeline_options(self) -> dict[str, Any]:
+        return {"depth_compare": "EQUAL", "depth_write": False}
+
+    def setup(self, setup: PassSetup) -> None:
+        self.draws = scene_draws(setup.settings)
+        base = {} if setup.wired("shadow_map") else {"NO_SHADOWS": "1"}
+        self.pipelines: dict[str, dict[str, Any]] = {}
+        for alpha in self.alpha_modes:
+            defines = dict(base)
+            if alpha == "MASK":
+                defines["ALPHA_MASK_TEST"] = "1"
+            if alpha == "BLEND":
+                defines["TRANSPARENT"] = "1"
+            self.pipelines[alpha] = {
+                cull: setup.graphics(
+                    "raster/mesh.vert", "raster/forward.frag", defines=defines, cull=cull,
+                    vertex_bindings=VERTEX_BINDINGS, vertex_attributes=VERTEX_ATTRIBUTES,
+                    name=f"{self.type_name}:{alpha}:{cull}", **self.pipeline_options())
+                for cull in CULL_MODES
+            }
+
+    def record(self, rec: PassRecording) -> None:
+        if rec.scene is None:
+            return
+        rec.scene.bind_geometry(rec.cmd)
+        for alpha, pipelines in self.pipelines.items():
+            draw_buckets(rec, pipelines, (alpha,), 0, self.draws)
+
+
+@register_pass("forward_transparent")
+class ForwardTransparent(Forward):
+    """Alpha-blended materials over the opaque result, depth tested, not written.
+    Unsorted: order-independent transparency is not part of this pass."""
+
+    requires = ("transparent",)
+    alpha_modes = ("BLEND",)
+
+    @classmethod
+    def declare(cls, params: PassParams, settings: Mapping[str, Any]) -> Sequence[Slot]:
+        return [
+            buffer_read("commands", usage=Usage.INDIRECT),
+            depth_read("depth"),
+            sampled("shadow_map", optional=True, sampler=SHADOW_SAMPLER),
+            color_attachment("color", load="load"),
+        ]
+
+    def pipeline_options(self) -> dict[str, Any]:
+        return {"depth_compare": "GREATER_OR_EQUAL", "depth_write": False, "blend": "alpha"}

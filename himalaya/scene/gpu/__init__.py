@@ -1,0 +1,1 @@
+"""The scene on the GPU: merged geometry, instances, materials, draws, lights, textures."""

@@ -1,0 +1,120 @@
+"""The scene on the device: merged vertex/index buffers and the set-0 scene buffers.
+
+Static: built once per scene; per-frame host work never depends on the object count.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from himalaya.rhi import vk
+from himalaya.rhi.commands import upload_buffer
+from himalaya.rhi.context import Context
+from himalaya.rhi.handles import BufferHandle
+from himalaya.scene.gpu.build import BUCKETS, SceneArrays, build_arrays
+from himalaya.scene.gpu.layout import TEXTURE_SLOT_INDEX
+from himalaya.scene.scene_data import SceneData
+
+log = logging.getLogger("himalaya.scene")
+
+# set 0 bindings of the scene buffers (shaders/common/scene.glsl)
+LIGHTS, MATERIALS, INSTANCES, DRAWS = 1, 2, 3, 4
+
+# (scene, texture index, slot) -> bindless index; provided by himalaya.scene.gpu.textures
+TextureBinder = Callable[[Context, SceneData, list[dict[str, int]]], dict[tuple[int, str], int]]
+
+
+@dataclass(frozen=True)
+class SceneStats:
+    instances: int
+    draws: int
+    triangles: int
+    materials: int
+    textures: int
+    lights: int
+    geometry_bytes: int
+
+
+class GpuScene:
+    def __init__(self, ctx: Context, scene: SceneData, bind_textures: TextureBinder) -> None:
+        self.ctx = ctx
+        self.scene = scene
+        arrays = self.arrays = build_arrays(scene)
+        self._owned: list[BufferHandle] = []
+        storage = vk.VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT
+        self.vertex_buffer = self._upload(
+            "scene.vertices", arrays.vertices,
+            vk.VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | storage)
+        self.index_buffer = self._upload(
+            "scene.indices", arrays.indices, vk.VK_BUFFER_USAGE_INDEX_BUFFER_BIT | storage)
+        texture_indices = bind_textures(ctx, scene, arrays.material_textures)
+        self._apply_textures(arrays, texture_indices)
+        self.texture_count = len({i for i in texture_indices.values()})
+        self.buffers = {
+            LIGHTS: self._upload("scene.lights", arrays.lights, storage),
+            MATERIALS: self._upload("scene.materials", arrays.materials, storage),
+            INSTANCES: self._upload("scene.instances", arrays.instances, storage),
+            DRAWS: self._upload("scene.draws", arrays.draws, storage),
+        }
+        for frame in range(ctx.frames_in_flight):
+            for binding, handle in self.buffers.items():
+                ctx.descriptors.write_global(frame, binding, handle)
+
+    def _upload(self, name: str, data: np.ndarray, usage: int) -> BufferHandle:
+        raw = np.ascontiguousarray(data).view(np.uint8).reshape(-1)
+        if raw.size == 0:
+            raw = np.zeros(16, np.uint8)  # an empty array still needs a valid buffer
+        handle = self.ctx.resources.create_buffer(name, raw.size, usage, "device")
+        upload_buffer(self.ctx, handle, raw)
+        self._owned.append(handle)
+        return handle
+
+    @staticmethod
+    def _apply_textures(arrays: SceneArrays, indices: dict[tuple[int, str], int]) -> None:
+        for m, slots in enumerate(arrays.material_textures):
+            for slot, tex in slots.items():
+                bindless = indices.get((tex, slot))
+                if bindless is not None:
+                    arrays.materials[m]["tex"][TEXTURE_SLOT_INDEX[slot]] = bindless
+
+    @property
+    def draw_count(self) -> int:
+        return len(self.arrays.draws)
+
+    @property
+    def bucket_ranges(self) -> list[tuple[int, int]]:
+        """(first draw, draw count) of every bucket, in BUCKETS order."""
+        return [(int(f), int(c)) for f, c in
+                zip(self.arrays.bucket_first, self.arrays.bucket_count, strict=True)]
+
+    def sun_index(self) -> int | None:
+        for i, light in enumerate(self.scene.lights):
+            if light.type == "directional":
+                return i
+        return None
+
+    def stats(self) -> SceneStats:
+        a = self.arrays
+        geometry = a.vertices.nbytes + a.indices.nbytes
+        return SceneStats(len(a.instances), len(a.draws), a.triangles, len(a.materials) - 1,
+                          self.texture_count, len(a.lights), geometry)
+
+    def bind_geometry(self, cmd: object) -> None:
+        res = self.ctx.resources
+        buffers = vk.ffi.new("VkBuffer[1]", [res.buffer(self.vertex_buffer).vk])
+        offsets = vk.ffi.new("VkDeviceSize[1]", [0])
+        vk.lib.vkCmdBindVertexBuffers(cmd, 0, 1, buffers, offsets)
+        vk.lib.vkCmdBindIndexBuffer(cmd, res.buffer(self.index_buffer).vk, 0,
+                                    vk.VK_INDEX_TYPE_UINT32)
+
+    def destroy(self) -> None:
+        for h in self._owned:
+            self.ctx.resources.destroy(h)
+        self._owned.clear()
+
+
+__all__ = ["BUCKETS", "GpuScene", "SceneStats"]

@@ -1,0 +1,81 @@
+"""numpy dtypes of the scene's GPU structs; they mirror shaders/common/scene.glsl (std430)
+and a GPU test checks every offset."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def _dtype(fields: list[tuple[str, object, int]], size: int) -> np.dtype:
+    return np.dtype({
+        "names": [f[0] for f in fields],
+        "formats": [f[1] for f in fields],
+        "offsets": [f[2] for f in fields],
+        "itemsize": size,
+    })
+
+
+# Interleaved vertex of the merged vertex buffer (vertex input, not std430).
+VERTEX = _dtype([
+    ("position", ("<f4", 3), 0),
+    ("normal", ("<f4", 3), 12),
+    ("tangent", ("<f4", 4), 24),
+    ("uv0", ("<f4", 2), 40),
+    ("uv1", ("<f4", 2), 48),
+    ("color", ("<f4", 4), 56),
+], 72)
+
+# Material texture slots, in the order of Material.tex[] and uv_transform[].
+TEXTURE_SLOT_INDEX = {
+    "base_color": 0, "metallic_roughness": 1, "normal": 2, "occlusion": 3, "emissive": 4,
+}
+ALPHA_MODES = {"OPAQUE": 0, "MASK": 1, "BLEND": 2}
+
+MATERIAL = _dtype([
+    ("base_color", ("<f4", 4), 0),
+    ("emissive", ("<f4", 4), 16),
+    ("metallic", "<f4", 32),
+    ("roughness", "<f4", 36),
+    ("normal_scale", "<f4", 40),
+    ("occlusion_strength", "<f4", 44),
+    ("alpha_cutoff", "<f4", 48),
+    ("alpha_mode", "<u4", 52),
+    ("double_sided", "<u4", 56),
+    ("texcoords", "<u4", 60),  # bit i: slot i samples TEXCOORD_1
+    ("tex", ("<u4", 8), 64),  # bindless indices per slot (defaults: white / flat normal)
+    ("uv_transform", ("<f4", (10, 4)), 96),  # per slot two rows (a, b, c, _): u' = a u + b v + c
+], 256)
+
+INSTANCE = _dtype([
+    ("model", ("<f4", (4, 4)), 0),  # column-major: stored transposed
+    ("normal_matrix", ("<f4", (4, 4)), 64),  # inverse transpose of the model's 3x3, padded
+], 128)
+
+# One primitive of one instance: one indirect draw command when visible.
+DRAW = _dtype([
+    ("index_count", "<u4", 0),
+    ("first_index", "<u4", 4),
+    ("vertex_offset", "<i4", 8),
+    ("instance", "<u4", 12),
+    ("material", "<u4", 16),
+    ("bucket", "<u4", 20),
+    ("pad", ("<u4", 2), 24),
+    ("sphere", ("<f4", 4), 32),  # world-space bounding sphere: centre, radius
+], 48)
+
+LIGHT_TYPES = {"directional": 0, "point": 1, "spot": 2}
+LIGHT = _dtype([
+    ("position_range", ("<f4", 4), 0),  # range 0: unlimited
+    ("direction_type", ("<f4", 4), 16),  # direction the light travels; w: type
+    ("color_intensity", ("<f4", 4), 32),  # rgb: colour times intensity
+    ("cone", ("<f4", 4), 48),  # cos(inner), cos(outer)
+], 64)
+
+# VkDrawIndexedIndirectCommand
+INDIRECT_COMMAND = _dtype([
+    ("index_count", "<u4", 0),
+    ("instance_count", "<u4", 4),
+    ("first_index", "<u4", 8),
+    ("vertex_offset", "<i4", 12),
+    ("first_instance", "<u4", 16),
+], 20)

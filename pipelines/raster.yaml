@@ -1,0 +1,56 @@
+# The real-time path: GPU-culled indirect draws, depth+normal prepass with MSAA, cascaded
+# shadows of the sun, forward PBR lighting with IBL, resolves and the skybox in compute,
+# exposure and ACES tonemapping. Passes a scene does not call for are culled with a reason.
+pipeline: raster
+description: Forward rendering of a glTF scene, lit physically and shadowed by the sun.
+settings:
+  msaa: 4             # samples of the colour and depth targets: 1, 2, 4 or 8
+  shadow_cascades: 4  # depth layers of the shadow map (1-4)
+passes:
+  cull:
+    type: gpu_cull
+    writes: {commands: camera_draws}
+  shadow_cull:
+    type: shadow_cull
+    writes: {commands: shadow_draws}
+  shadows:
+    type: csm_shadow
+    params: {resolution: 2048, distance: 60.0, pcf_radius: 1}
+    reads: {commands: shadow_draws}
+    writes: {shadow_map: shadow_map}
+  prepass:
+    type: depth_prepass
+    reads: {commands: camera_draws}
+    writes: {depth: depth_ms, normal: normal_ms}
+  prepass_masked:
+    type: depth_prepass
+    when: alpha_mask
+    params: {masked: true}
+    reads: {commands: camera_draws}
+    writes: {depth: depth_ms, normal: normal_ms}
+  forward:
+    type: forward
+    reads: {commands: camera_draws, depth: depth_ms, shadow_map: shadow_map}
+    writes: {color: hdr_ms}
+  transparent:
+    type: forward_transparent
+    reads: {commands: camera_draws, depth: depth_ms, shadow_map: shadow_map}
+    writes: {color: hdr_ms}
+  resolve_depth:
+    type: depth_resolve
+    reads: {depth_ms: depth_ms, normal_ms: normal_ms}
+    writes: {depth: depth, normal: normal}
+  resolve:
+    type: msaa_resolve
+    reads: {color: hdr_ms}
+    writes: {out: hdr}
+  skybox:
+    type: skybox
+    reads: {depth: depth}
+    writes: {color: hdr}
+  tonemap:
+    type: tonemap
+    params: {exposure: 1.0, operator: aces}   # EV on top of the metered exposure
+    reads: {color: hdr}
+    writes: {ldr: ldr}
+outputs: [ldr]

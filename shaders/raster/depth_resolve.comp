@@ -1,0 +1,34 @@
+#version 460
+// Single-sampled depth and normal for screen-space effects: the nearest sample's depth
+// (reverse-Z: the largest value) and the average normal, renormalized.
+#include "brdf.glsl"
+
+layout(local_size_x = 8, local_size_y = 8) in;
+#if SAMPLES > 1
+layout(set = 2, binding = 0) uniform sampler2DMS u_depth_ms;
+layout(set = 2, binding = 1) uniform sampler2DMS u_normal_ms;
+#else
+layout(set = 2, binding = 0) uniform sampler2D u_depth_ms;
+layout(set = 2, binding = 1) uniform sampler2D u_normal_ms;
+#endif
+layout(set = 2, binding = 2, r32f) uniform writeonly image2D u_depth;
+layout(set = 2, binding = 3, rgba16f) uniform writeonly image2D u_normal;
+
+void main() {
+    ivec2 p = ivec2(gl_GlobalInvocationID.xy);
+    if (any(greaterThanEqual(p, imageSize(u_depth)))) return;
+    float depth = 0.0;
+    vec3 n = vec3(0.0);
+#if SAMPLES > 1
+    for (int i = 0; i < SAMPLES; ++i) {
+        depth = max(depth, texelFetch(u_depth_ms, p, i).r);
+        n += texelFetch(u_normal_ms, p, i).xyz;
+    }
+#else
+    depth = texelFetch(u_depth_ms, p, 0).r;
+    n = texelFetch(u_normal_ms, p, 0).xyz;
+#endif
+    imageStore(u_depth, p, vec4(depth));
+    // background pixels have no normal: store 0 rather than an arbitrary direction
+    imageStore(u_normal, p, vec4(depth > 0.0 ? safe_normalize(n) : vec3(0.0), 1.0));
+}

@@ -1,0 +1,52 @@
+#version 460
+// Forward lighting: the sun with cascaded shadows, punctual lights, split-sum IBL,
+// emissive; HDR radiance out. Runs after the prepass with depth test EQUAL, so each
+// sample is shaded once.
+#extension GL_EXT_nonuniform_qualifier : require
+#include "lighting.glsl"
+
+#ifndef NO_SHADOWS
+layout(set = 2, binding = 0) uniform sampler2DArrayShadow u_shadow_map;
+#include "shadows.glsl"
+#endif
+
+layout(location = 0) in vec3 v_world;
+layout(location = 1) in vec3 v_normal;
+layout(location = 2) in vec4 v_tangent;
+layout(location = 3) in vec2 v_uv0;
+layout(location = 4) in vec2 v_uv1;
+layout(location = 5) in vec4 v_color;
+layout(location = 6) flat in uint v_material;
+
+layout(location = 0) out vec4 o_color;
+
+void main() {
+#ifdef ALPHA_MASK_TEST
+    if (alpha_rejected(v_material, v_uv0, v_uv1, v_color)) discard;
+#endif
+    Surface s = evaluate_material(v_material, v_normal, v_tangent, v_uv0, v_uv1, v_color,
+                                  gl_FrontFacing);
+    vec3 V = safe_normalize(g_frame.camera_position.xyz - v_world, s.normal);
+    float NoV = max(dot(s.normal, V), MIN_N_DOT_V);
+    vec2 dfg = brdf_lut(NoV, s.roughness);
+    vec3 compensation = energy_compensation(specular_f0(s.base_color, s.metallic), dfg);
+
+    vec3 color = s.emissive;
+    if (g_frame.sun_direction.w > 0.0) {
+        vec3 L = -g_frame.sun_direction.xyz;
+        float visibility = 1.0;
+#ifndef NO_SHADOWS
+        float depth = -(g_frame.view * vec4(v_world, 1.0)).z;
+        vec3 geometric = safe_normalize(gl_FrontFacing ? v_normal : -v_normal);
+        visibility = sun_visibility(v_world, geometric, depth);
+#endif
+        color += shade(s, V, L, g_frame.sun_radiance.rgb, compensation) * visibility;
+    }
+    color += punctual_lights(s, v_world, V, compensation);
+    color += image_based_light(s, V, dfg, compensation);
+#ifdef TRANSPARENT
+    o_color = vec4(color, s.alpha);
+#else
+    o_color = vec4(color, 1.0);
+#endif
+}
