@@ -1,4 +1,5 @@
-"""Writing rendered images: PNG for display images, .npy for exact floats."""
+"""Writing rendered images: PNG for display images, OpenEXR for linear HDR radiance,
+.npy for exact values."""
 
 from __future__ import annotations
 
@@ -25,8 +26,11 @@ def write_image(path: str | Path, image: np.ndarray) -> Path:
     if suffix == ".npy":
         np.save(path, image)
         return path
+    if suffix == ".exr":
+        return write_exr(path, image)
     if suffix != ".png":
-        raise UsageError(f"cannot write '{path}': use .png (display image) or .npy (raw values)")
+        raise UsageError(
+            f"cannot write '{path}': use .png (display image), .exr (linear HDR) or .npy")
     from PIL import Image
 
     pixels = to_display_uint8(image)
@@ -36,3 +40,21 @@ def write_image(path: str | Path, image: np.ndarray) -> Path:
         pixels = pixels[..., 0]
     Image.fromarray(np.ascontiguousarray(pixels)).save(path)
     return path
+
+
+def write_exr(path: Path, image: np.ndarray) -> Path:
+    """Linear RGB as 32-bit float OpenEXR (alpha dropped; radiance has none)."""
+    import OpenEXR
+
+    rgb = np.ascontiguousarray(image[..., :3], dtype=np.float32)
+    header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
+    with OpenEXR.File(header, {"RGB": rgb}) as f:
+        f.write(str(path))
+    return path
+
+
+def read_exr(path: str | Path) -> np.ndarray:
+    import OpenEXR
+
+    with OpenEXR.File(str(path)) as f:
+        return np.array(f.channels()["RGB"].pixels, dtype=np.float32)

@@ -4,6 +4,7 @@ it knows no pass (each pass takes what it needs from the scene and the frame dat
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 from dataclasses import replace
@@ -56,14 +57,14 @@ class Renderer:
         ctx: Any = None,
         env_size: int = 256,
     ) -> None:
+        from himalaya.app.headless import open_context
         from himalaya.graph.executor import Executor
-        from himalaya.rhi.context import Context
         from himalaya.scene.gpu.gpu_scene import GpuScene
         from himalaya.scene.gpu.textures import SceneTextures
 
         self.scene = load_scene(scene)
-        self._own_ctx = ctx is None
-        self.ctx = ctx or Context.create()
+        self._stack = contextlib.ExitStack()
+        self.ctx = ctx if ctx is not None else self._stack.enter_context(open_context())
         self.size = size
         self._textures = SceneTextures()
         self.gpu_scene = GpuScene(self.ctx, self.scene, self._textures)
@@ -81,8 +82,9 @@ class Renderer:
                                      overrides=overrides or {}, settings=settings)
             self.executor = Executor(self.ctx, pipeline, options, scene=self.gpu_scene,
                                      camera=self._camera(camera))
-        except Exception:
+        except BaseException:
             self._destroy_scene()
+            self._stack.close()
             raise
         self._write_static_frame_data()
 
@@ -127,9 +129,7 @@ class Renderer:
             self.executor.destroy()
             self.executor = None  # type: ignore[assignment]
         self._destroy_scene()
-        if self._own_ctx and self.ctx is not None:
-            self.ctx.destroy()
-            self.ctx = None
+        self._stack.close()
 
     def __enter__(self) -> Renderer:
         return self

@@ -1,4 +1,4 @@
-"""`himalaya view`: show a pipeline's frame. Without a display, render it to a file."""
+"""`himalaya view`: show a scene through a pipeline. Without a display, render to a file."""
 
 from __future__ import annotations
 
@@ -6,17 +6,15 @@ import argparse
 import os
 from pathlib import Path
 
-DEFAULT_PIPELINE = Path(__file__).resolve().parents[2] / "pipelines" / "examples" / "triangle.yaml"
 DEFAULT_OUTPUT = Path("out") / "view.png"
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
-    from himalaya.app.cli import parse_size
+    from himalaya.app.render_command import add_scene_render_arguments
 
-    p = sub.add_parser("view", help="show the default (or a chosen) pipeline's frame")
-    p.add_argument("--pipeline", default=str(DEFAULT_PIPELINE), help="pipeline YAML file")
-    p.add_argument("--size", type=parse_size, default=(1280, 720), help="WxH")
-    p.add_argument("--frames", type=int, default=8, help="frames to render before the image")
+    p = sub.add_parser("view", help="show the default (or a chosen) scene and pipeline")
+    add_scene_render_arguments(p)
+    p.add_argument("--frames", type=int, default=4, help="frames to render before the image")
     p.add_argument("--screenshot", default=str(DEFAULT_OUTPUT),
                    help=f"where the image goes (default {DEFAULT_OUTPUT})")
     p.set_defaults(run=run)
@@ -27,10 +25,11 @@ def has_display() -> bool:
 
 
 def run(args: argparse.Namespace) -> int:
-    from himalaya.app.headless import render_pipeline
     from himalaya.app.image_io import write_image
+    from himalaya.app.render_command import open_renderer
 
-    image = render_pipeline(args.pipeline, size=args.size, frames=max(1, args.frames))
+    with open_renderer(args) as r:
+        image = r.render(max(1, args.frames))
     path = write_image(args.screenshot, image).resolve()
     if has_display():
         print(f"the interactive window is not part of this build yet; rendered headless: {path}")

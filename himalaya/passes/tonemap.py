@@ -23,6 +23,9 @@ class Tonemap(Pass):
         operator: Literal["aces", "clamp"] = knob(
             "aces", "tone curve: ACES fitted (Hill) or a plain clamp to [0, 1]"
         )
+        metered: bool = knob(
+            True, "scale by the exposure metered from the scene's light (GlobalUBO.exposure)"
+            " before the compensation; off: radiance 1 is display white at 0 EV")
 
     @classmethod
     def declare(cls, params: PassParams, settings: Mapping[str, Any]) -> Sequence[Slot]:
@@ -32,12 +35,13 @@ class Tonemap(Pass):
         ]
 
     def setup(self, setup: PassSetup) -> None:
-        self.pipeline = setup.compute("passes/tonemap.comp", push_constant_size=8)
+        self.pipeline = setup.compute("passes/tonemap.comp", push_constant_size=12)
 
     def record(self, rec: PassRecording) -> None:
         p = self.params
         assert isinstance(p, Tonemap.Params)
         rec.bind(self.pipeline)
         op = 0 if p.operator == "aces" else 1
-        rec.push_constants(self.pipeline, struct.pack("<fI", 2.0 ** p.exposure, op))
+        rec.push_constants(self.pipeline, struct.pack("<fII", 2.0 ** p.exposure, op,
+                                                      int(p.metered)))
         rec.dispatch_image("ldr", local=(8, 8))

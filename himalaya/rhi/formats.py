@@ -16,6 +16,8 @@ class FormatInfo:
     name: str
     vk_name: str
     channels: int
+    # bytes of one texel block: one texel, or for block-compressed formats one
+    # ``block`` x ``block`` tile of texels
     bytes_per_texel: int
     # dtype of one channel as read back into numpy (packed formats read back as uint32)
     numpy_dtype: str
@@ -23,10 +25,25 @@ class FormatInfo:
     srgb: bool = False
     # "float" (sampled as float), "uint" or "sint"
     numeric: str = "float"
+    # texel block edge in texels: 1, or 4 for the BC formats
+    block: int = 1
 
     @property
     def dtype(self) -> np.dtype:
         return np.dtype(self.numpy_dtype)
+
+    @property
+    def compressed(self) -> bool:
+        return self.block > 1
+
+    @property
+    def bytes_per_block(self) -> int:
+        return self.bytes_per_texel
+
+    def level_size(self, width: int, height: int, depth: int = 1) -> int:
+        """Bytes of one tightly packed image of this size; partial blocks count whole."""
+        b = self.block
+        return -(-width // b) * -(-height // b) * depth * self.bytes_per_texel
 
 
 _TABLE = [
@@ -48,6 +65,10 @@ _TABLE = [
     FormatInfo("rg32ui", "VK_FORMAT_R32G32_UINT", 2, 8, "uint32", numeric="uint"),
     FormatInfo("rgba32ui", "VK_FORMAT_R32G32B32A32_UINT", 4, 16, "uint32", numeric="uint"),
     FormatInfo("d32f", "VK_FORMAT_D32_SFLOAT", 1, 4, "float32", depth=True),
+    # Block-compressed, sampled only: 4x4 texels per 16-byte block.
+    FormatInfo("bc7", "VK_FORMAT_BC7_UNORM_BLOCK", 4, 16, "uint8", block=4),
+    FormatInfo("bc7_srgb", "VK_FORMAT_BC7_SRGB_BLOCK", 4, 16, "uint8", srgb=True, block=4),
+    FormatInfo("bc5", "VK_FORMAT_BC5_UNORM_BLOCK", 2, 16, "uint8", block=4),
 ]
 
 FORMATS: dict[str, FormatInfo] = {f.name: f for f in _TABLE}

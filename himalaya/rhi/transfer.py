@@ -7,6 +7,7 @@ unknown), submits through ``ctx.commands.immediate`` and waits.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -318,3 +319,119 @@ def readback_buffer(
         return dst.mapped[:n].copy()
     finally:
         ctx.resources.destroy(staging)
+
+
+LevelData = bytes | bytearray | memoryview | np.ndarray
+
+
+def _level_bytes(image: Image, mip: int, level: LevelData) -> np.ndarray:
+    """One mip's bytes, checked against the size the format and mip extent require."""
+    info = format_info(image.desc.format)
+    w, h, d = image.desc.mip_size(mip)
+    if isinstance(level, np.ndarray) and not info.compressed:
+        expected_shape = (h, w, info.channels) if d == 1 else (d, h, w, info.channels)
+        shaped = level[..., None] if level.ndim == len(expected_shape) - 1 else level
+        if shaped.shape != expected_shape:
+            raise ValueError(
+                f"upload to '{image.name}' mip {mip}: expected shape {expected_shape}, "
+                f"got {level.shape}"
+            )
+        level = np.ascontiguousarray(shaped, dtype=info.dtype)
+    data = _as_bytes(level)
+    expected = info.level_size(w, h, d)
+    if data.nbytes != expected:
+        raise ValueError(
+            f"upload to '{image.name}' mip {mip} ({w}x{h} {info.name}): expected "
+            f"{expected} bytes, got {data.nbytes}"
+        )
+    return data
+
+
+def upload_mips(
+    ctx: Context,
+    handle: ImageHandle | Image,
+    levels: Sequence[LevelData],
+    final_layout: str,
+    layer: int = 0,
+) -> None:
+    """Fill mips ``0..len(levels)-1`` of one layer in a single submission; they end in
+    ``final_layout``.
+
+    A level is tightly packed bytes (rows of texel blocks for compressed formats: partial
+    blocks at the right and bottom edges count whole) or, for uncompressed formats, an
+    (h, w, channels) array.
+    """
+    image = _image(ctx, handle)
+    if not levels:
+        raise ValueError(f"upload to '{image.name}': no mip levels given")
+    if len(levels) > image.desc.mips:
+        raise ValueError(
+            f"upload to '{image.name}': {len(levels)} levels given, it has {image.desc.mips}"
+        )
+    if not 0 <= layer < image.desc.layers:
+        raise ValueError(f"upload to '{image.name}': layer {layer} out of range")
+    info = format_info(image.desc.format)
+    datas = [_level_bytes(image, mip, level) for mip, level in enumerate(levels)]
+    # vkCmdCopyBufferToImage wants bufferOffset a multiple of the texel block size and of 4
+    align = max(16, info.bytes_per_block)
+    offsets, total = [], 0
+    for data in datas:
+        offsets.append(total)
+        total += -(-data.nbytes // align) * align
+    packed = np.zeros(total, np.uint8)
+    for data, start in zip(datas, offsets, strict=True):
+        packed[start : start + data.nbytes] = data
+    buffer, base, temp = _staging_bytes(ctx, packed, image.name)
+    try:
+        sub = {"base_mip": 0, "mip_count": len(levels), "base_layer": layer, "layer_count": 1}
+        before = BarrierBatch(
+            images=[
+                ImageBarrier(
+                    image.vk,
+                    image.aspect,
+                    _ANY_STAGE,
+                    "MEMORY_WRITE",
+                    "COPY",
+                    "TRANSFER_WRITE",
+                    "UNDEFINED",
+                    "TRANSFER_DST_OPTIMAL",
+                    **sub,
+                )
+            ]
+        )
+        after = BarrierBatch(
+            images=[
+                ImageBarrier(
+                    image.vk,
+                    image.aspect,
+                    "COPY",
+                    "TRANSFER_WRITE",
+                    _ANY_STAGE,
+                    _ANY_READ_WRITE,
+                    "TRANSFER_DST_OPTIMAL",
+                    final_layout,
+                    **sub,
+                )
+            ]
+        )
+        regions = vk.ffi.new("VkBufferImageCopy[]", len(levels))
+        for mip, start in enumerate(offsets):
+            one = _copy_region(image, mip, layer, 1, base + start)
+            regions[mip] = one[0]
+
+        def record(cmd: Any) -> None:
+            before.record(cmd)
+            vk.lib.vkCmdCopyBufferToImage(
+                cmd,
+                buffer,
+                image.vk,
+                vk.VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
+                len(levels),
+                regions,
+            )
+            after.record(cmd)
+
+        ctx.commands.immediate(record)
+    finally:
+        if temp is not None:
+            ctx.resources.destroy(temp)

@@ -7,6 +7,7 @@ executor transposes them for GLSL. Clip space is Vulkan's: y down, depth in [0, 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -67,11 +68,20 @@ class View:
     yfov: float
     orthographic: bool = False
 
-    @property
-    def position(self) -> np.ndarray:
-        return np.linalg.inv(self.view)[:3, 3]
+    # A View does not change once made: derived matrices are computed once.
+    @cached_property
+    def inv_view(self) -> np.ndarray:
+        return np.linalg.inv(self.view)
 
-    @property
+    @cached_property
+    def inv_proj(self) -> np.ndarray:
+        return np.linalg.inv(self.proj)
+
+    @cached_property
+    def position(self) -> np.ndarray:
+        return self.inv_view[:3, 3]
+
+    @cached_property
     def view_proj(self) -> np.ndarray:
         return self.proj @ self.view
 

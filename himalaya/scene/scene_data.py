@@ -116,6 +116,12 @@ class Instance:
     transform: np.ndarray  # (4, 4) float64, object to world (column vectors: p' = M @ p)
     name: str = ""
 
+    @property
+    def flip_winding(self) -> bool:
+        """True for a mirroring transform (negative determinant): it turns counter-clockwise
+        front faces clockwise, so the renderer must flip its front-face winding."""
+        return bool(np.linalg.det(self.transform[:3, :3]) < 0.0)
+
 
 @dataclass
 class Camera:

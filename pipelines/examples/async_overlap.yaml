@@ -17,7 +17,7 @@ passes:
     writes: {out: hdr}
   tonemap:
     type: tonemap
-    params: {operator: clamp}
+    params: {operator: clamp, metered: false}
     reads: {color: hdr}
     writes: {ldr: ldr}
 outputs: [ldr]

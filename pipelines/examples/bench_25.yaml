@@ -26,5 +26,5 @@ passes:
   merge_b: {type: blend, reads: {a: s2_4, b: s3_4}, writes: {out: m_b}}
   merge: {type: blend, reads: {a: m_a, b: m_b}, writes: {out: merged}}
   accumulate: {type: temporal_blend, reads: {current: merged, history: accum}, writes: {out: accum}}
-  tonemap: {type: tonemap, reads: {color: accum}, writes: {ldr: ldr}}
+  tonemap: {type: tonemap, params: {metered: false}, reads: {color: accum}, writes: {ldr: ldr}}
 outputs: [ldr]

@@ -13,7 +13,7 @@ passes:
     writes: {out: accum}
   tonemap:
     type: tonemap
-    params: {operator: clamp}
+    params: {operator: clamp, metered: false}
     reads: {color: accum}
     writes: {ldr: ldr}
 outputs: [ldr]

@@ -8,7 +8,7 @@ passes:
     writes: {color: hdr}
   tonemap:
     type: tonemap
-    params: {exposure: 0.0, operator: clamp}
+    params: {exposure: 0.0, operator: clamp, metered: false}
     reads: {color: hdr}
     writes: {ldr: ldr}
 outputs: [ldr]

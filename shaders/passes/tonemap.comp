@@ -10,6 +10,7 @@ layout(set = 2, binding = 1, rgba8) uniform writeonly image2D u_ldr;
 layout(push_constant) uniform Push {
     float exposure_scale;  // 2^EV compensation, on top of the frame's exposure
     uint op;               // 0 = ACES fitted, 1 = clamp (no curve)
+    uint metered;          // 1: also scale by the frame's metered exposure
 } pc;
 
 void main() {
@@ -17,7 +18,8 @@ void main() {
     ivec2 size = imageSize(u_ldr);
     if (any(greaterThanEqual(p, size))) return;
     vec4 hdr = texelFetch(u_color, p, 0);
-    vec3 c = sanitize(hdr.rgb) * (pc.exposure_scale * g_frame.exposure);
+    float scale = pc.exposure_scale * (pc.metered != 0u ? g_frame.exposure : 1.0);
+    vec3 c = sanitize(hdr.rgb) * scale;
     vec3 mapped = pc.op == 0u ? aces_fitted(c) : clamp(c, 0.0, 1.0);
     imageStore(u_ldr, p, vec4(linear_to_srgb(mapped), 1.0));
 }

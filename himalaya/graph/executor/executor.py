@@ -73,6 +73,7 @@ class Executor:
         self.cache = cache or PlanCache(registry)
         self.scene = scene
         self.camera = camera
+        self._written_camera: Any = None
         self.frame = 0  # frames since the last rebuild: the history is valid when > 0
         self.total_frames = 0
         self.rebuilds = 0
@@ -113,8 +114,7 @@ class Executor:
         assert self._submitter is not None
         # Temporal parity restarts at every rebuild (see PhysicalResources._prime), so the
         # slot counts frames since the rebuild.
-        slot = self.frame % FRAMES_IN_FLIGHT
-        self._submitter.wait_slot(slot)
+        slot = self.wait_for_next_slot()
         self._collect_timings(slot)
         now = time.perf_counter() - self._start
         fd = self.frame_data
@@ -123,8 +123,9 @@ class Executor:
         fd["time"] = now
         fd["frame"] = self.total_frames
         fd["history_frames"] = self.frame
-        if self.camera is not None:
+        if self.camera is not None and self.camera is not self._written_camera:
             self._write_camera(fd)
+            self._written_camera = self.camera
         update = FrameUpdate(fd, self.camera, self.scene, self._plan.viewport)
         for instance in self._passes.values():
             instance.frame_update(update)
@@ -132,6 +133,21 @@ class Executor:
         self._submitter.submit(slot)
         self.frame += 1
         self.total_frames += 1
+
+    def wait_for_next_slot(self) -> int:
+        """Block until the next frame's slot is free (its previous frame has finished);
+        `himalaya bench frame` calls this outside its host-time measurement."""
+        assert self._submitter is not None
+        slot = self.frame % FRAMES_IN_FLIGHT
+        self._submitter.wait_slot(slot)
+        return slot
+
+    def read_timings(self) -> dict[str, float]:
+        """Read the next slot's timestamps now (after wait_for_next_slot)."""
+        interval, self.timing_interval = self.timing_interval, 1
+        self._collect_timings(self.frame % FRAMES_IN_FLIGHT)
+        self.timing_interval = interval
+        return dict(self._last_ms)
 
     def set_view(self, camera: Any) -> None:
         """The camera for the next frames (a himalaya.scene.camera.View)."""
@@ -142,8 +158,8 @@ class Executor:
         fd["view"] = c.view.T
         fd["proj"] = c.proj.T
         fd["view_proj"] = c.view_proj.T
-        fd["inv_view"] = np.linalg.inv(c.view).T
-        fd["inv_proj"] = np.linalg.inv(c.proj).T
+        fd["inv_view"] = c.inv_view.T
+        fd["inv_proj"] = c.inv_proj.T
         fd["camera_position"] = (*c.position, 1.0)
         fd["camera_near"] = c.near
         fd["camera_far"] = c.far or 0.0

@@ -221,6 +221,10 @@ def _check_use(
         errors.append(doc.error(
             u.loc, f"format mismatch: pass '{u.pass_name}' writes slot '{slot.name}' as "
             f"{slot.image.format} but {where}"))
+    if fmt.compressed and slot.usage is not Usage.SAMPLED:
+        errors.append(doc.error(
+            u.loc, f"{fmt.name} is block-compressed: it can only be sampled, not used as "
+            f"{slot.usage.value} (slot '{slot.name}')"))
     storage = slot.usage in (Usage.STORAGE_READ, Usage.STORAGE_WRITE, Usage.STORAGE_READ_WRITE)
     if storage and (fmt.srgb or fmt.depth):
         errors.append(doc.error(

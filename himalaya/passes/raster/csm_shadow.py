@@ -86,7 +86,11 @@ class CsmShadow(Pass):
             fd["shadow_params"][0] = 0.0
             return
         w, h = frame.viewport
-        c = fit_cascades(frame.camera, w / h, fd["sun_direction"][:3], frame.scene.scene.bounds(),
+        key = (id(frame.camera), tuple(fd["sun_direction"]), w, h, p)
+        if key == getattr(self, "_fitted", None):
+            return  # a static camera and sun: last frame's cascades still hold
+        self._fitted = key
+        c = fit_cascades(frame.camera, w / h, fd["sun_direction"][:3], frame.scene.bounds,
                          count=self.cascades, distance=p.distance, split_blend=p.split_blend,
                          resolution=p.resolution)
         for i in range(self.cascades):

@@ -54,6 +54,8 @@ class GpuScene:
         texture_indices = bind_textures(ctx, scene, arrays.material_textures)
         self._apply_textures(arrays, texture_indices)
         self.texture_count = len({i for i in texture_indices.values()})
+        # static scene: bounds are needed every frame (shadow fitting), computed once
+        self.bounds = scene.bounds()
         self.buffers = {
             LIGHTS: self._upload("scene.lights", arrays.lights, storage),
             MATERIALS: self._upload("scene.materials", arrays.materials, storage),
@@ -100,7 +102,8 @@ class GpuScene:
     def stats(self) -> SceneStats:
         a = self.arrays
         geometry = a.vertices.nbytes + a.indices.nbytes
-        return SceneStats(len(a.instances), len(a.draws), a.triangles, len(a.materials) - 1,
+        drawn = int(a.draws["index_count"].sum()) // 3 if len(a.draws) else 0
+        return SceneStats(len(a.instances), len(a.draws), drawn, len(a.materials) - 1,
                           self.texture_count, len(a.lights), geometry)
 
     def bind_geometry(self, cmd: object) -> None:

@@ -1,0 +1,96 @@
+"""`himalaya bench frame`: host milliseconds per frame and GPU milliseconds per pass.
+
+Host time runs from the start of a frame to the return of its submit, with the wait for
+the GPU (a frame slot coming free) and the timestamp read-back outside the measurement.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from himalaya.scene.scene_data import Instance, SceneData
+
+
+def replicate(scene: SceneData, copies: int) -> SceneData:
+    """The scene with every instance repeated ``copies`` times side by side, to show
+    that host time per frame does not grow with the object count."""
+    if copies <= 1:
+        return scene
+    lo, hi = scene.bounds()
+    step = float(max(hi - lo)) * 1.1 or 1.0
+    grid = int(np.ceil(np.sqrt(copies)))
+    instances = []
+    for k in range(copies):
+        offset = np.eye(4)
+        offset[0, 3], offset[2, 3] = (k % grid) * step, (k // grid) * step
+        instances.extend(Instance(i.mesh, offset @ i.transform, i.name) for i in scene.instances)
+    return replace(scene, instances=instances)
+
+
+def add_parser(bsub: argparse._SubParsersAction) -> None:
+    from himalaya.app.render_command import add_scene_render_arguments
+
+    p = bsub.add_parser("frame", help="host ms per frame and GPU ms per pass")
+    add_scene_render_arguments(p)
+    p.add_argument("--frames", type=int, default=200, help="frames to measure")
+    p.add_argument("--warmup", type=int, default=10)
+    p.add_argument("--replicate", type=int, default=1,
+                   help="repeat every instance this many times")
+    p.add_argument("--format", choices=("text", "json"), default="text")
+    p.set_defaults(run=run)
+
+
+def bench_frame(renderer: object, frames: int, warmup: int) -> dict[str, object]:
+    ex = renderer.executor  # type: ignore[attr-defined]
+    ex.render(warmup)
+    host = []
+    gpu: dict[str, list[float]] = {}
+    for _ in range(frames):
+        ex.wait_for_next_slot()
+        for name, ms in ex.read_timings().items():
+            gpu.setdefault(name, []).append(ms)
+        t0 = time.perf_counter()
+        ex.render_frame()
+        host.append(time.perf_counter() - t0)
+    ex.wait_idle()
+    stats = renderer.gpu_scene.stats()  # type: ignore[attr-defined]
+    return {
+        "host_ms_median": statistics.median(host) * 1e3,
+        "gpu_ms": {name: statistics.median(v) for name, v in gpu.items()},
+        "gpu_ms_total": sum(statistics.median(v) for v in gpu.values()),
+        "frames": frames,
+        "width": ex.plan.viewport[0],
+        "height": ex.plan.viewport[1],
+        "instances": stats.instances,
+        "draws": stats.draws,
+        "triangles": stats.triangles,
+        "device": renderer.ctx.caps.device_name,  # type: ignore[attr-defined]
+    }
+
+
+def run(args: argparse.Namespace) -> int:
+    from himalaya.app.options import parse_overrides
+    from himalaya.app.renderer import Renderer, load_scene
+
+    scene = replicate(load_scene(args.scene), args.replicate)
+    env = None if args.env == "none" else args.env
+    with Renderer(scene, args.pipeline, size=args.size, env=env, camera=args.camera,
+                  overrides=parse_overrides(args.overrides)) as r:
+        result = bench_frame(r, args.frames, args.warmup)
+    if args.format == "json":
+        print(json.dumps(result))
+        return 0
+    print(f"{result['device']}: {result['width']}x{result['height']}, "
+          f"{result['instances']} instances, {result['draws']} draws, "
+          f"{result['triangles']} triangles")
+    print(f"  host   {result['host_ms_median']:.3f} ms/frame (median of {args.frames})")
+    for name, ms in result["gpu_ms"].items():  # type: ignore[union-attr]
+        print(f"  gpu    {name:<20} {ms:8.3f} ms")
+    print(f"  gpu    {'total':<20} {result['gpu_ms_total']:8.3f} ms")
+    return 0
