@@ -42,7 +42,7 @@ def load_scene(scene: str | Path | SceneData | None) -> SceneData:
 
 class Renderer:
     """``env``: ``"sky"`` (a procedural daylight sky matching the scene's sun), a Radiance
-    .hdr file, or None for no environment. ``camera``: index of a glTF camera, or None to
+    .hdr file, an equirect numpy array (H, W, 3) of linear radiance, or None for none. ``camera``: index of a glTF camera, or None to
     frame the scene's bounds (the first glTF camera is used when the scene has one)."""
 
     def __init__(
@@ -51,9 +51,10 @@ class Renderer:
         pipeline: str | Path = DEFAULT_PIPELINE,
         *,
         size: tuple[int, int] = (1280, 720),
-        env: str | Path | None = "sky",
+        env: str | Path | np.ndarray | None = "sky",
         camera: int | None = None,
         overrides: dict[str, dict[str, Any]] | None = None,
+        settings: dict[str, Any] | None = None,
         ctx: Any = None,
         env_size: int = 256,
     ) -> None:
@@ -77,7 +78,7 @@ class Renderer:
                 features.add("environment")
             if self.ctx.caps.ray_tracing:
                 features.add("ray_tracing")
-            settings = {"scene_draws": self.gpu_scene.draw_count}
+            settings = {**(settings or {}), "scene_draws": self.gpu_scene.draw_count}
             options = CompileOptions(viewport=size, features=frozenset(features),
                                      overrides=overrides or {}, settings=settings)
             self.executor = Executor(self.ctx, pipeline, options, scene=self.gpu_scene,
@@ -152,14 +153,16 @@ class Renderer:
             return scene_view(self.scene.cameras[0], aspect)
         return framing_view(self.scene, aspect)
 
-    def _setup_lighting(self, env: str | Path | None, env_size: int) -> None:
+    def _setup_lighting(self, env: str | Path | np.ndarray | None, env_size: int) -> None:
         from himalaya.scene.environment import load_hdr, procedural_sky
 
         suns = [light for light in self.scene.lights if light.type == "directional"]
         self.sun = suns[0] if suns else None
         if env is None:
             return
-        if str(env) == "sky":
+        if isinstance(env, np.ndarray):
+            equirect = np.asarray(env, np.float32)
+        elif str(env) == "sky":
             direction = self.sun.direction if self.sun is not None else DEFAULT_SUN
             equirect, sun_light = procedural_sky(direction, width=4 * env_size // 2,
                                                  height=env_size)

@@ -61,8 +61,11 @@ vec3 image_based_light(Surface s, vec3 V, vec2 dfg, vec3 compensation) {
     float lod = s.roughness * g_frame.prefiltered_mips;
     vec3 prefiltered =
         textureLod(bindless_cubemaps[nonuniformEXT(g_frame.prefiltered_cubemap)], R, lod).rgb;
-    vec3 specular = prefiltered * (f0 * dfg.x + dfg.y) * compensation;
-    vec3 diffuse = irradiance * diffuse_color(s.base_color, s.metallic);
+    // E: the specular lobe's directional albedo. Light it reflects does not reach the
+    // diffuse layer, as (1 - F) weights the diffuse lobe of the direct light.
+    vec3 E = f0 * dfg.x + dfg.y;
+    vec3 specular = prefiltered * E * compensation;
+    vec3 diffuse = irradiance * diffuse_color(s.base_color, s.metallic) * (1.0 - E);
     return (diffuse + specular) * s.occlusion * g_frame.env_intensity;
 }
 

@@ -1,0 +1,85 @@
+"""pipelines/raster.yaml compiles to the graph each kind of scene calls for, with reasons."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from himalaya.graph.compiler import compile_plan
+from himalaya.graph.state import CompileOptions
+
+RASTER = Path(__file__).resolve().parents[2] / "pipelines" / "raster.yaml"
+FULL = frozenset({"directional_light", "alpha_mask", "transparent", "environment"})
+
+
+def plan_for(features: frozenset[str], **settings):
+    return compile_plan(RASTER, CompileOptions(viewport=(128, 72), features=features,
+                                               settings={"scene_draws": 10, **settings}))
+
+
+def culled(plan) -> dict[str, str]:
+    return {c.name: c.reason for c in plan.culled}
+
+
+def test_a_full_scene_keeps_every_pass():
+    plan = plan_for(FULL)
+    assert culled(plan) == {}
+    assert [p.name for p in plan.passes] == [
+        "cull", "shadow_cull", "shadows", "prepass", "prepass_masked", "forward",
+        "resolve_depth", "transparent", "resolve", "skybox", "tonemap"]
+
+
+def test_no_sun_drops_the_shadow_passes():
+    plan = plan_for(FULL - {"directional_light"})
+    reason = "requires directional_light: the scene has no directional light"
+    assert culled(plan) == {"shadow_cull": reason, "shadows": reason}
+    forward = plan.pass_("forward")
+    assert next(s for s in forward.slots if s.slot == "shadow_map").resource is None
+
+
+def test_no_masked_materials_drops_the_masked_prepass():
+    assert culled(plan_for(FULL - {"alpha_mask"})) == {
+        "prepass_masked": "when: alpha_mask is false"}
+
+
+def test_no_transparency_drops_the_transparent_pass():
+    assert culled(plan_for(FULL - {"transparent"})) == {
+        "transparent":
+            "requires transparent: the scene has no transparent (blended) materials"}
+
+
+def test_no_environment_drops_the_skybox_and_then_the_depth_resolve():
+    # until screen-space effects read them, the resolved depth and normal feed only
+    # the skybox
+    assert culled(plan_for(FULL - {"environment"})) == {
+        "skybox": "requires environment: the scene has no environment map",
+        "resolve_depth": "output unused: nothing reads 'depth', 'normal'"}
+
+
+def test_the_bare_scene():
+    plan = plan_for(frozenset())
+    assert [p.name for p in plan.passes] == [
+        "cull", "prepass", "forward", "resolve", "tonemap"]
+
+
+@pytest.mark.parametrize("msaa", [1, 2, 4, 8])
+def test_msaa_settings(msaa):
+    plan = plan_for(FULL, msaa=msaa)
+    assert plan.resource("hdr_ms").samples == msaa
+    assert plan.resource("depth_ms").samples == msaa
+    assert plan.resource("hdr").samples == 1
+
+
+def test_shadow_map_is_a_cascade_array():
+    plan = plan_for(FULL, shadow_cascades=3)
+    r = plan.resource("shadow_map")
+    assert (r.format, r.layers, r.width, r.kind) == ("d32f", 3, 2048, "transient")
+
+
+def test_default_scene_features_keep_the_shadowed_graph():
+    from himalaya.scene.default_scene import default_scene
+
+    features = default_scene().features() | {"environment"}
+    names = {p.name for p in plan_for(features).passes}
+    assert {"shadows", "shadow_cull", "skybox"} <= names

@@ -1,0 +1,97 @@
+"""The raster path on lavapipe: every shipped asset renders with zero validation messages
+and no NaN/Inf in any graph resource; small references checked with FLIP."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.gpu
+REFERENCES = Path(__file__).resolve().parent / "references"
+SIZE = (96, 64)
+ASSET_MODELS = [
+    "AlphaBlendModeTest/AlphaBlendModeTest.glb", "BoxTextured/BoxTextured.glb",
+    "DamagedHelmet/DamagedHelmet.glb", "MultiUVTest/MultiUVTest.glb",
+    "NormalTangentMirrorTest/NormalTangentMirrorTest.glb",
+    "NormalTangentTest/NormalTangentTest.glb", "OrientationTest/OrientationTest.glb",
+    "Suzanne/Suzanne.gltf", "TextureCoordinateTest/TextureCoordinateTest.glb",
+    "TextureSettingsTest/TextureSettingsTest.glb",
+    "TextureTransformTest/TextureTransformTest.gltf", "TwoSidedPlane/TwoSidedPlane.gltf",
+]
+
+
+def renderer(ctx, scene, **kw):
+    from himalaya.app.renderer import Renderer
+
+    kw.setdefault("size", SIZE)
+    kw.setdefault("env_size", 32)
+    return Renderer(scene, ctx=ctx, **kw)
+
+
+def assert_finite_resources(r) -> None:
+    """Every single-sampled image of the frame, and the display output, hold no NaN/Inf."""
+    ex = r.executor
+    for res in r.plan.resources:
+        if res.type != "image" or res.samples > 1:
+            continue
+        if res.layers > 1:
+            from himalaya.rhi.commands import readback_image
+
+            image = ex._phys[res.name].handles[0]
+            for layer in range(res.layers):
+                data = readback_image(r.ctx, image, res.final_layout, layer=layer)
+                assert np.isfinite(data).all(), f"{res.name} layer {layer}"
+            continue
+        data = ex.readback(res.name)
+        assert np.isfinite(data.astype(np.float64)).all(), res.name
+
+
+def test_default_scene(vk_ctx):
+    with renderer(vk_ctx, None) as r:
+        assert {"shadows", "skybox"} <= {p.name for p in r.plan.passes}
+        ldr = r.render(2)
+        assert_finite_resources(r)
+        hdr = r.render_hdr(1)
+    assert ldr.shape == (SIZE[1], SIZE[0], 4)
+    assert np.isfinite(hdr).all() and hdr[..., :3].min() >= 0.0
+    assert 20 < ldr[..., :3].mean() < 235
+
+
+@pytest.mark.parametrize("model", ASSET_MODELS)
+def test_every_asset_renders(vk_ctx, assets, model):
+    with renderer(vk_ctx, assets / "gltf" / model) as r:
+        ldr = r.render(2)
+        assert_finite_resources(r)
+    assert ldr[..., :3].std() > 1.0, "a flat image: nothing was drawn"
+
+
+def _flip(reference: np.ndarray, test: np.ndarray) -> float:
+    import flip_evaluator
+
+    ref = reference[..., :3].astype(np.float32) / 255.0
+    img = test[..., :3].astype(np.float32) / 255.0
+    _, mean, _ = flip_evaluator.evaluate(ref, img, "LDR")
+    return float(mean)
+
+
+REFERENCE_SCENES = {
+    "default": None,
+    "damaged_helmet": "DamagedHelmet/DamagedHelmet.glb",
+    "alpha_blend": "AlphaBlendModeTest/AlphaBlendModeTest.glb",
+    "suzanne": "Suzanne/Suzanne.gltf",
+}
+
+
+@pytest.mark.parametrize("name", sorted(REFERENCE_SCENES))
+def test_matches_reference(vk_ctx, assets, name):
+    from PIL import Image
+
+    model = REFERENCE_SCENES[name]
+    with renderer(vk_ctx, None if model is None else assets / "gltf" / model,
+                  size=(128, 96)) as r:
+        image = r.render(2)
+    reference = np.array(Image.open(REFERENCES / f"{name}.png"))
+    # lavapipe against lavapipe: only rounding differs; a wrong pass moves FLIP well over
+    assert _flip(reference, image) < 0.02
