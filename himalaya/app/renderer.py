@@ -42,7 +42,8 @@ def load_scene(scene: str | Path | SceneData | None) -> SceneData:
 
 class Renderer:
     """``env``: ``"sky"`` (a procedural daylight sky matching the scene's sun), a Radiance
-    .hdr file, an equirect numpy array (H, W, 3) of linear radiance, or None for none. ``camera``: index of a glTF camera, or None to
+    .hdr file, an equirect numpy array (H, W, 3) of linear radiance, or None for none.
+    ``camera``: index of a glTF camera, or None to
     frame the scene's bounds (the first glTF camera is used when the scene has one)."""
 
     def __init__(
