@@ -11,4 +11,5 @@ mkdir -p .gl/debs .gl/wheels
 .venv/bin/pip download -q --only-binary=:all: --python-version 3.12 --implementation cp \
     --platform manylinux2014_x86_64 --platform manylinux_2_17_x86_64 \
     --platform manylinux_2_28_x86_64 -d .gl/wheels \
-    vulkan==1.3.275.1 cffi pycparser pydantic ruamel.yaml pygltflib
+    vulkan==1.3.275.1 cffi pycparser pydantic ruamel.yaml pygltflib etcpak archspec \
+    texture2ddecoder openexr
