@@ -22,11 +22,12 @@ def add_scene_arguments(p: argparse.ArgumentParser) -> None:
 def scene_features(scene: str | None, extra: str) -> frozenset[str]:
     found: set[str] = set()
     if scene:
-        from himalaya.scene.features import SceneFileError, gltf_features
+        from himalaya.scene.gltf import load_gltf
+        from himalaya.scene.gltf.errors import SceneError
 
         try:
-            found |= gltf_features(Path(scene))
-        except SceneFileError as exc:
+            found |= load_gltf(Path(scene)).features()
+        except SceneError as exc:
             raise UsageError(str(exc)) from None
     for f in (x.strip() for x in extra.split(",")):
         if not f:

@@ -14,11 +14,22 @@ const float MIN_PERCEPTUAL_ROUGHNESS = 0.045;
 // N.V is clamped away from 0 so the visibility term stays finite at grazing angles.
 const float MIN_N_DOT_V = 1e-4;
 
-// Unit vector of v, or `fallback` when v is zero, tiny or not finite.
+// Unit vector of v, or `fallback` when v is zero or not finite. Vectors whose squared
+// length would underflow or overflow float32 are rescaled first, so 1e-20 and 1e20 keep
+// their direction (one made only of denormals may take the fallback: GPUs flush them).
+// Both tests are written so that NaN fails them, with no negated compare to rewrite.
 vec3 safe_normalize(vec3 v, vec3 fallback) {
     float len2 = dot(v, v);
-    if (!(len2 > 1e-30) || isinf(len2)) return fallback;
-    return v * inversesqrt(len2);
+    if (len2 > 1e-30 && len2 < 1e30) return v * inversesqrt(len2);
+    // Rescale by a power of two so the largest component lies in [0.5, 1): exact, and no
+    // reciprocal of a huge m that would be denormal. Zero stays zero; Inf and NaN stay
+    // non-finite (max may drop a NaN, the NaN component itself remains).
+    int e;
+    frexp(max(max(abs(v.x), abs(v.y)), abs(v.z)), e);
+    vec3 w = ldexp(v, ivec3(-e));
+    float w2 = dot(w, w);
+    if (w2 > 0.1 && w2 < 4.0) return w * inversesqrt(w2);
+    return fallback;
 }
 vec3 safe_normalize(vec3 v) { return safe_normalize(v, vec3(0.0, 0.0, 1.0)); }
 
@@ -29,11 +40,18 @@ float perceptual_to_alpha(float perceptual_roughness) {
     return r * r;
 }
 
-// GGX / Trowbridge-Reitz normal distribution, alpha = perceptual roughness squared.
-float D_GGX(float NoH, float alpha) {
+// GGX / Trowbridge-Reitz normal distribution (Walter et al. 2007), alpha = perceptual
+// roughness squared, with sin2_h = 1 - NoH^2 given directly. The usual form
+// (NoH^2 (a2 - 1) + 1) cancels near the peak: at alpha 0.002 one float32 ulp of NoH^2 is
+// 3% of the result. Callers with vectors pass |N x H|^2, which keeps its precision there.
+float D_GGX_sin2(float NoH, float sin2_h, float alpha) {
     float a2 = alpha * alpha;
-    float f = (NoH * a2 - NoH) * NoH + 1.0;
+    float f = sin2_h + NoH * NoH * a2;
     return a2 / (PI * max(f * f, 1e-30));
+}
+// NoH in [0, 1] (callers saturate); (1 - NoH)(1 + NoH) is exact where 1 - NoH^2 is not.
+float D_GGX(float NoH, float alpha) {
+    return D_GGX_sin2(NoH, (1.0 - NoH) * (1.0 + NoH), alpha);
 }
 
 // Height-correlated Smith visibility V = G / (4 N.L N.V) (Heitz 2014).
@@ -42,6 +60,14 @@ float V_SmithGGXCorrelated(float NoV, float NoL, float alpha) {
     float ggxl = NoV * sqrt((NoL - NoL * a2) * NoL + a2);
     float ggxv = NoL * sqrt((NoV - NoV * a2) * NoV + a2);
     return 0.5 / max(ggxv + ggxl, 1e-12);
+}
+
+// Smith GGX masking divided by N.V, G1(V) / N.V = 2 / (N.V + sqrt(a2 + (1 - a2) N.V^2)),
+// which stays finite at N.V = 0 where G1 / N.V would be 0 / 0.
+float smith_ggx_g1_over_nov(float NoV, float alpha) {
+    float a2 = alpha * alpha;
+    float nov = max(NoV, 0.0);
+    return 2.0 / max(nov + sqrt((nov - nov * a2) * nov + a2), 1e-12);
 }
 
 // Schlick's Fresnel approximation with f90 = 1.
@@ -70,7 +96,8 @@ vec3 diffuse_color(vec3 base_color, float metallic) {
 // of the specular lobe with F0 = 1 (dfg.x + dfg.y of the BRDF LUT); the multiple
 // scattering compensation scales the specular lobe by this (Fdez-Aguera 2019, Filament).
 vec3 energy_compensation(vec3 f0, vec2 dfg) {
-    float e = max(dfg.x + dfg.y, 1e-4);
+    // an albedo above 1 (LUT rounding) would make the factor remove energy
+    float e = clamp(dfg.x + dfg.y, 1e-4, 1.0);
     return 1.0 + f0 * (1.0 / e - 1.0);
 }
 
@@ -93,23 +120,35 @@ BrdfSample eval_brdf(vec3 N, vec3 V, vec3 L, vec3 base_color, float metallic,
     float NoV = max(dot(N, V), MIN_N_DOT_V);
     vec3 H = safe_normalize(V + L, N);
     float NoH = saturate(dot(N, H));
+    vec3 NxH = cross(N, H);
     float VoH = saturate(dot(V, H));
     float alpha = perceptual_to_alpha(perceptual_roughness);
     vec3 f0 = specular_f0(base_color, metallic);
     vec3 F = F_Schlick(f0, VoH);
-    s.specular = D_GGX(NoH, alpha) * V_SmithGGXCorrelated(NoV, NoL, alpha) * F;
+    // 1 - NoH^2 from the cross product: exact where the dot has rounded to 1. A half vector
+    // under the surface (V below it) is shaded as grazing, like the saturated NoH says.
+    float D = D_GGX_sin2(NoH, NoH > 0.0 ? saturate(dot(NxH, NxH)) : 1.0, alpha);
+    s.specular = D * V_SmithGGXCorrelated(NoV, NoL, alpha) * F;
     s.diffuse = (1.0 - F) * diffuse_color(base_color, metallic) * INV_PI;
     return s;
 }
 
 // The shading normal from a tangent-space normal-map sample n_ts (in [-1, 1]^3) with the
-// vertex normal N and tangent T (w: bitangent sign). Degenerate tangents (zero, parallel
-// to N) fall back to an arbitrary frame around N, and the result is always unit length.
+// vertex normal N and tangent T (w: bitangent sign, 0 counts as +1), following glTF:
+// normalize(TBN * (n_ts.xy * scale, n_ts.z)). Degenerate tangents (zero, not finite, or
+// within 1e-4 rad of N) fall back to an arbitrary frame around N; the result is always
+// unit length and finite.
 vec3 perturb_normal(vec3 N, vec4 T, vec3 n_ts, float scale) {
     N = safe_normalize(N);
-    vec3 t = T.xyz - N * dot(N, T.xyz);
-    vec3 fallback = abs(N.x) < 0.9 ? cross(N, vec3(1.0, 0.0, 0.0)) : cross(N, vec3(0.0, 1.0, 0.0));
-    t = safe_normalize(t, normalize(fallback));
+    vec3 fallback = normalize(abs(N.x) < 0.9 ? cross(N, vec3(1.0, 0.0, 0.0))
+                                             : cross(N, vec3(0.0, 1.0, 0.0)));
+    vec3 t = safe_normalize(T.xyz, fallback);
+    t -= N * dot(N, t);
+    // Twice is enough: when T is nearly parallel to N the first pass leaves rounding noise
+    // along N itself, which would tilt the frame (or flip the normal) once normalized.
+    t -= N * dot(N, t);
+    float t2 = dot(t, t);
+    t = t2 > 1e-8 ? t * inversesqrt(t2) : fallback;
     float sign_w = T.w < 0.0 ? -1.0 : 1.0;
     vec3 b = cross(N, t) * sign_w;
     vec3 n = vec3(n_ts.xy * scale, n_ts.z);

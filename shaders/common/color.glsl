@@ -22,7 +22,9 @@ vec3 aces_fitted(vec3 color) {
         1.60475, -0.10208, -0.00327,
         -0.53108, 1.10813, -0.07276,
         -0.07367, -0.00605, 1.07602);
-    vec3 v = aces_in * color;
+    // v * v overflows float32 above 1.8e19 (and Inf gives Inf / Inf), which turned huge
+    // radiance into NaN, clamped to black. The curve is flat to 1e-8 long before 1e8.
+    vec3 v = clamp(aces_in * color, -1e8, 1e8);
     vec3 a = v * (v + 0.0245786) - 0.000090537;
     vec3 b = v * (0.983729 * v + 0.4329510) + 0.238081;
     return clamp(aces_out * (a / b), 0.0, 1.0);

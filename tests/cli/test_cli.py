@@ -97,7 +97,7 @@ def test_unknown_feature_and_missing_scene_are_usage_errors(capsys, tmp_path):
     assert code == 2 and "unknown feature 'sunn'" in err
     code, _, err = run(capsys, "graph", str(EXAMPLES / "triangle.yaml"),
                        "--scene", str(tmp_path / "none.glb"))
-    assert code == 2 and "no such scene file" in err
+    assert code == 2 and "none.glb: file not found" in err
 
 
 def test_bench_graph_json_keys(capsys):
