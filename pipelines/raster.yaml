@@ -1,5 +1,6 @@
 # The real-time path: GPU-culled indirect draws, depth+normal prepass with MSAA, cascaded
-# shadows of the sun, forward PBR lighting with IBL, resolves and the skybox in compute,
+# shadows of the sun, Forward+ light tiles, forward PBR lighting with IBL, resolves and
+# the skybox in compute,
 # exposure and ACES tonemapping. Passes a scene does not call for are culled with a reason.
 pipeline: raster
 description: Forward rendering of a glTF scene, lit physically and shadowed by the sun.
@@ -28,18 +29,24 @@ passes:
     params: {masked: true}
     reads: {commands: camera_draws}
     writes: {depth: depth_ms, normal: normal_ms}
-  forward:
-    type: forward
-    reads: {commands: camera_draws, depth: depth_ms, shadow_map: shadow_map}
-    writes: {color: hdr_ms}
-  transparent:
-    type: forward_transparent
-    reads: {commands: camera_draws, depth: depth_ms, shadow_map: shadow_map}
-    writes: {color: hdr_ms}
   resolve_depth:
     type: depth_resolve
     reads: {depth_ms: depth_ms, normal_ms: normal_ms}
     writes: {depth: depth, normal: normal}
+  lights:
+    type: light_cull
+    reads: {depth: depth_ms}
+    writes: {grid: light_grid}
+  forward:
+    type: forward
+    reads: {commands: camera_draws, depth: depth_ms, shadow_map: shadow_map,
+            light_grid: light_grid}
+    writes: {color: hdr_ms}
+  transparent:
+    type: forward_transparent
+    reads: {commands: camera_draws, depth: depth_ms, shadow_map: shadow_map,
+            light_grid: light_grid}
+    writes: {color: hdr_ms}
   resolve:
     type: msaa_resolve
     reads: {color: hdr_ms}

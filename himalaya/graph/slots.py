@@ -130,19 +130,32 @@ class ImageDesc:
 
 @dataclass(frozen=True)
 class BufferDesc:
-    """A buffer; ``size`` in bytes, or ``bytes_per_pixel`` of the viewport when relative."""
+    """A buffer: ``size`` bytes, or sized from the viewport: ``bytes_per_pixel``, or
+    ``bytes_per_tile`` for every ``tile`` x ``tile`` pixel tile (partial tiles count)."""
 
     size: int = 0
     bytes_per_pixel: int = 0
+    bytes_per_tile: int = 0
+    tile: int = 16
 
     @property
     def is_relative(self) -> bool:
-        return self.bytes_per_pixel > 0
+        return self.bytes_per_pixel > 0 or self.bytes_per_tile > 0
 
     def resolve(self, viewport: tuple[int, int]) -> int:
+        w, h = viewport
+        if self.bytes_per_tile:
+            return -(-w // self.tile) * -(-h // self.tile) * self.bytes_per_tile
         if self.bytes_per_pixel:
-            return viewport[0] * viewport[1] * self.bytes_per_pixel
+            return w * h * self.bytes_per_pixel
         return self.size
+
+    def describe(self) -> str:
+        if self.bytes_per_tile:
+            return f"{self.bytes_per_tile} B/{self.tile}px tile"
+        if self.bytes_per_pixel:
+            return f"{self.bytes_per_pixel} B/pixel"
+        return f"{self.size} B"
 
 
 LoadOp = Literal["clear", "load", "dont_care"]

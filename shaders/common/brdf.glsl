@@ -42,8 +42,8 @@ float perceptual_to_alpha(float perceptual_roughness) {
 
 // GGX / Trowbridge-Reitz normal distribution (Walter et al. 2007), alpha = perceptual
 // roughness squared, with sin2_h = 1 - NoH^2 given directly. The usual form
-// (NoH^2 (a2 - 1) + 1) cancels near the peak: at alpha 0.002 one float32 ulp of NoH^2 is
-// 3% of the result. Callers with vectors pass |N x H|^2, which keeps its precision there.
+// NoH^2 (a2 - 1) + 1 cancels near the peak: at alpha 0.002 one float32 ulp of NoH^2 is
+// 1.5% of it, 3% of D. Callers with vectors pass |N x H|^2, which keeps its precision.
 float D_GGX_sin2(float NoH, float sin2_h, float alpha) {
     float a2 = alpha * alpha;
     float f = sin2_h + NoH * NoH * a2;
@@ -120,13 +120,14 @@ BrdfSample eval_brdf(vec3 N, vec3 V, vec3 L, vec3 base_color, float metallic,
     float NoV = max(dot(N, V), MIN_N_DOT_V);
     vec3 H = safe_normalize(V + L, N);
     float NoH = saturate(dot(N, H));
-    vec3 NxH = cross(N, H);
     float VoH = saturate(dot(V, H));
     float alpha = perceptual_to_alpha(perceptual_roughness);
     vec3 f0 = specular_f0(base_color, metallic);
     vec3 F = F_Schlick(f0, VoH);
-    // 1 - NoH^2 from the cross product: exact where the dot has rounded to 1. A half vector
-    // under the surface (V below it) is shaded as grazing, like the saturated NoH says.
+    // 1 - NoH^2 from the cross product keeps its precision where the dot has rounded to
+    // ~1 (and does not care whether N is unit to the last ulp). A half vector under the
+    // surface (V below it) is shaded as grazing, as the saturated NoH says.
+    vec3 NxH = cross(N, H);
     float D = D_GGX_sin2(NoH, NoH > 0.0 ? saturate(dot(NxH, NxH)) : 1.0, alpha);
     s.specular = D * V_SmithGGXCorrelated(NoV, NoL, alpha) * F;
     s.diffuse = (1.0 - F) * diffuse_color(base_color, metallic) * INV_PI;

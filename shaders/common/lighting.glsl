@@ -22,30 +22,35 @@ float range_window(float d, float range) {
     return saturate(1.0 - r2 * r2) * saturate(1.0 - r2 * r2);
 }
 
+vec3 punctual_light(Surface s, vec3 P, vec3 V, vec3 compensation, uint i) {
+    Light l = lights[i];
+    uint type = uint(l.direction_type.w);
+    vec3 L;
+    vec3 E = l.color_intensity.rgb;
+    if (type == LIGHT_DIRECTIONAL) {
+        L = -l.direction_type.xyz;
+    } else {
+        vec3 to_light = l.position_range.xyz - P;
+        float d2 = max(dot(to_light, to_light), 1e-8);
+        float d = sqrt(d2);
+        L = to_light / d;
+        E *= range_window(d, l.position_range.w) / d2;
+        if (type == LIGHT_SPOT) {
+            float cos_inner = l.cone.x;
+            float cos_outer = l.cone.y;
+            float cd = dot(-L, l.direction_type.xyz);
+            E *= smoothstep(cos_outer, max(cos_inner, cos_outer + 1e-4), cd);
+        }
+    }
+    return shade(s, V, L, E, compensation);
+}
+
+// Every light but the sun (the sun is lit separately, with shadows).
 vec3 punctual_lights(Surface s, vec3 P, vec3 V, vec3 compensation) {
     vec3 sum = vec3(0.0);
     for (uint i = 0u; i < g_frame.light_count; ++i) {
-        if (i + 1u == g_frame.sun_light) continue;  // lit separately, with shadows
-        Light l = lights[i];
-        uint type = uint(l.direction_type.w);
-        vec3 L;
-        vec3 E = l.color_intensity.rgb;
-        if (type == LIGHT_DIRECTIONAL) {
-            L = -l.direction_type.xyz;
-        } else {
-            vec3 to_light = l.position_range.xyz - P;
-            float d2 = max(dot(to_light, to_light), 1e-8);
-            float d = sqrt(d2);
-            L = to_light / d;
-            E *= range_window(d, l.position_range.w) / d2;
-            if (type == LIGHT_SPOT) {
-                float cos_inner = l.cone.x;
-                float cos_outer = l.cone.y;
-                float cd = dot(-L, l.direction_type.xyz);
-                E *= smoothstep(cos_outer, max(cos_inner, cos_outer + 1e-4), cd);
-            }
-        }
-        sum += shade(s, V, L, E, compensation);
+        if (i + 1u == g_frame.sun_light) continue;
+        sum += punctual_light(s, P, V, compensation, i);
     }
     return sum;
 }

@@ -10,7 +10,14 @@ layout(set = 2, binding = 0) uniform sampler2DArrayShadow u_shadow_map;
 #include "shadows.glsl"
 #endif
 
-layout(location = 0) in vec3 v_world;
+#ifdef LIGHT_GRID
+// Forward+: the lights of this pixel's 16x16 tile (light_cull.comp)
+layout(set = 2, binding = 1, std430) readonly buffer Grid { uint data[]; } u_grid;
+#define TILE 16
+#define MAX_TILE_LIGHTS 63
+#endif
+
+layout(location = 0) centroid in vec3 v_world;
 layout(location = 1) in vec3 v_normal;
 layout(location = 2) in vec4 v_tangent;
 layout(location = 3) in vec2 v_uv0;
@@ -42,7 +49,17 @@ void main() {
 #endif
         color += shade(s, V, L, g_frame.sun_radiance.rgb, compensation) * visibility;
     }
+#ifdef LIGHT_GRID
+    uint tiles_x = (g_frame.viewport.x + TILE - 1u) / TILE;
+    uvec2 tile = uvec2(gl_FragCoord.xy) / TILE;
+    uint base = (tile.y * tiles_x + tile.x) * (MAX_TILE_LIGHTS + 1u);
+    uint count = u_grid.data[base];
+    for (uint k = 0u; k < count; ++k) {
+        color += punctual_light(s, v_world, V, compensation, u_grid.data[base + 1u + k]);
+    }
+#else
     color += punctual_lights(s, v_world, V, compensation);
+#endif
     color += image_based_light(s, V, dfg, compensation);
 #ifdef TRANSPARENT
     o_color = vec4(color, s.alpha);

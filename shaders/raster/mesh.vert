@@ -12,7 +12,8 @@ layout(location = 3) in vec2 a_uv0;
 layout(location = 4) in vec2 a_uv1;
 layout(location = 5) in vec4 a_color;
 
-layout(location = 0) out vec3 v_world;
+// centroid: with MSAA, a partly covered pixel is shaded at a point on its primitive
+layout(location = 0) centroid out vec3 v_world;
 layout(location = 1) out vec3 v_normal;
 layout(location = 2) out vec4 v_tangent;
 layout(location = 3) out vec2 v_uv0;

@@ -3,7 +3,7 @@
 #extension GL_EXT_nonuniform_qualifier : require
 #include "material.glsl"
 
-layout(location = 0) in vec3 v_world;
+layout(location = 0) centroid in vec3 v_world;
 layout(location = 1) in vec3 v_normal;
 layout(location = 2) in vec4 v_tangent;
 layout(location = 3) in vec2 v_uv0;

@@ -10,7 +10,8 @@ from himalaya.graph.compiler import compile_plan
 from himalaya.graph.state import CompileOptions
 
 RASTER = Path(__file__).resolve().parents[2] / "pipelines" / "raster.yaml"
-FULL = frozenset({"directional_light", "alpha_mask", "transparent", "environment"})
+FULL = frozenset({"directional_light", "punctual_lights", "alpha_mask", "transparent",
+                  "environment"})
 
 
 def plan_for(features: frozenset[str], **settings):
@@ -26,8 +27,10 @@ def test_a_full_scene_keeps_every_pass():
     plan = plan_for(FULL)
     assert culled(plan) == {}
     assert [p.name for p in plan.passes] == [
-        "cull", "shadow_cull", "shadows", "prepass", "prepass_masked", "forward",
-        "resolve_depth", "transparent", "resolve", "skybox", "tonemap"]
+        "cull", "shadow_cull", "shadows", "prepass", "prepass_masked", "resolve_depth",
+        "lights", "forward", "transparent", "resolve", "skybox", "tonemap"]
+    # the depth resolve and the light tiles both read the finished multisampled depth
+    assert ("resolve_depth", "lights") in plan.levels
 
 
 def test_no_sun_drops_the_shadow_passes():
@@ -36,6 +39,21 @@ def test_no_sun_drops_the_shadow_passes():
     assert culled(plan) == {"shadow_cull": reason, "shadows": reason}
     forward = plan.pass_("forward")
     assert next(s for s in forward.slots if s.slot == "shadow_map").resource is None
+
+
+def test_no_point_or_spot_lights_drops_the_light_tiles():
+    plan = plan_for(FULL - {"punctual_lights"})
+    assert culled(plan) == {
+        "lights": "requires punctual_lights: the scene has no point or spot lights"}
+    grid = next(s for s in plan.pass_("forward").slots if s.slot == "light_grid")
+    assert grid.resource is None
+
+
+def test_light_grid_is_sized_by_tiles():
+    plan = compile_plan(RASTER, CompileOptions(viewport=(100, 40), features=FULL,
+                                               settings={"scene_draws": 1}))
+    assert plan.resource("light_grid").bytes == 7 * 3 * 64 * 4
+    assert plan.resource("light_grid").kind == "managed"
 
 
 def test_no_masked_materials_drops_the_masked_prepass():
@@ -51,7 +69,7 @@ def test_no_transparency_drops_the_transparent_pass():
 
 def test_no_environment_drops_the_skybox_and_then_the_depth_resolve():
     # until screen-space effects read them, the resolved depth and normal feed only
-    # the skybox
+    # the skybox (the light tiles read the multisampled depth)
     assert culled(plan_for(FULL - {"environment"})) == {
         "skybox": "requires environment: the scene has no environment map",
         "resolve_depth": "output unused: nothing reads 'depth', 'normal'"}

@@ -36,7 +36,12 @@ from himalaya.graph.schema import PipelineDoc, load_pipeline
 from himalaya.graph.state import CompileOptions
 from himalaya.rhi import vk
 from himalaya.rhi.bindless import BLACK
-from himalaya.rhi.commands import TimestampPool, readback_buffer, readback_image
+from himalaya.rhi.commands import (
+    TimestampPool,
+    readback_buffer,
+    readback_image,
+    upload_buffer,
+)
 from himalaya.rhi.context import Context
 
 log = logging.getLogger(__name__)
@@ -86,6 +91,12 @@ class Executor:
         ]
         for i, h in enumerate(self._ubo):
             ctx.descriptors.write_global(i, 0, h)
+        # what an unwired optional buffer slot reads: zeros (e.g. a light grid of no lights)
+        self._default_buffer = ctx.resources.create_buffer(
+            "graph.default_buffer", 256,
+            vk.VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | vk.VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT
+            | vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT, "device")
+        upload_buffer(ctx, self._default_buffer, np.zeros(256, np.uint8))
         self._ubo_views = [
             ctx.resources.buffer(h).mapped[: GLOBAL_UBO.itemsize].view(GLOBAL_UBO)
             for h in self._ubo
@@ -217,6 +228,9 @@ class Executor:
         for h in self._ubo:
             self.ctx.resources.destroy(h)
         self._ubo = []
+        if self._default_buffer is not None:
+            self.ctx.resources.destroy(self._default_buffer)
+            self._default_buffer = None
 
     def __enter__(self) -> Executor:
         return self
@@ -253,6 +267,7 @@ class Executor:
             for parity in range(FRAMES_IN_FLIGHT):
                 self._prepared[parity][planned.name] = prepare_pass(
                     ctx, planned, slots, self._phys, parity, default,
+                    ctx.resources.buffer(self._default_buffer),
                     manual_rendering=node.cls.manual_rendering)
         self._passes = passes
         self._batches = {}

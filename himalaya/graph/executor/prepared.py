@@ -38,6 +38,7 @@ def prepare_pass(
     phys: PhysicalResources,
     parity: int,
     default_image: Image,
+    default_buffer: Buffer,
     *,
     manual_rendering: bool = False,
 ) -> PreparedPass:
@@ -46,7 +47,8 @@ def prepare_pass(
     views: dict[str, Image] = {}
     for ps in planned.slots:
         slot = slots[ps.slot]
-        obj: Any = default_image
+        # an optional slot left unwired reads a black 1x1 image or a zeroed buffer
+        obj: Any = default_buffer if slot.resource_type == "buffer" else default_image
         if ps.resource is not None:
             obj = ctx.resources.get(phys[ps.resource].handle(parity, ps.history))
             wired[ps.slot] = obj

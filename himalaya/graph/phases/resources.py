@@ -54,7 +54,7 @@ def resources(state: GraphState) -> GraphState:
             if temporal:
                 flags.add("TRANSFER_DST")
             kind = "temporal" if temporal else "managed" if buf.is_relative else "transient"
-            size = f"{buf.bytes_per_pixel} B/pixel" if buf.is_relative else f"{buf.size} B"
+            size = buf.describe()
             out[name] = Resource(
                 name, "buffer", kind, None, size, 0, 0, 1, 1, 1,
                 buf.resolve(state.options.viewport), tuple(sorted(flags)), None, writers, readers,

@@ -6,8 +6,9 @@ from himalaya.passes.raster import (
     depth_prepass,
     forward,
     gpu_cull,
+    light_cull,
     resolve,
     skybox,
 )
 
-__all__ = ["csm_shadow", "depth_prepass", "forward", "gpu_cull", "resolve", "skybox"]
+__all__ = ["csm_shadow", "depth_prepass", "forward", "gpu_cull", "light_cull", "resolve", "skybox"]

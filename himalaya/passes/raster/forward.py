@@ -35,7 +35,8 @@ SHADOW_SAMPLER = SamplerDesc(min_filter="linear", mag_filter="linear", mip_filte
 @register_pass("forward")
 class Forward(Pass):
     """Shades opaque and alpha-masked surfaces once per sample (depth EQUAL after the
-    prepass). Without a shadow map wired, the sun lights everything."""
+    prepass). Without a shadow map wired, the sun lights everything; without a light grid
+    (Forward+ tiles), every light is evaluated everywhere."""
 
     kind = "graphics"
 
@@ -45,6 +46,7 @@ class Forward(Pass):
             buffer_read("commands", usage=Usage.INDIRECT),
             depth_read("depth"),
             sampled("shadow_map", optional=True, sampler=SHADOW_SAMPLER),
+            buffer_read("light_grid", optional=True),
             color_attachment("color", ImageDesc("rgba16f", samples=msaa(settings)),
                              clear=(0.0, 0.0, 0.0, 0.0)),
         ]
@@ -57,6 +59,8 @@ class Forward(Pass):
     def setup(self, setup: PassSetup) -> None:
         self.draws = scene_draws(setup.settings)
         base = {} if setup.wired("shadow_map") else {"NO_SHADOWS": "1"}
+        if setup.wired("light_grid"):
+            base["LIGHT_GRID"] = "1"
         self.pipelines: dict[str, dict[str, Any]] = {}
         for alpha in self.alpha_modes:
             defines = dict(base)
@@ -94,6 +98,7 @@ class ForwardTransparent(Forward):
             buffer_read("commands", usage=Usage.INDIRECT),
             depth_read("depth"),
             sampled("shadow_map", optional=True, sampler=SHADOW_SAMPLER),
+            buffer_read("light_grid", optional=True),
             color_attachment("color", load="load"),
         ]
 
