@@ -57,6 +57,8 @@ class Caps:
     shader_group_handle_size: int
     shader_group_base_alignment: int
     max_ray_recursion_depth: int
+    # sample counts usable for both colour and depth attachments (e.g. (1, 4) on lavapipe)
+    msaa_sample_counts: tuple[int, ...] = (1,)
 
 
 def query_caps(
@@ -137,4 +139,8 @@ def query_caps(
         shader_group_handle_size=rt.shaderGroupHandleSize if rt is not None else 0,
         shader_group_base_alignment=rt.shaderGroupBaseAlignment if rt is not None else 0,
         max_ray_recursion_depth=rt.maxRayRecursionDepth if rt is not None else 0,
+        msaa_sample_counts=tuple(
+            n for n in (1, 2, 4, 8, 16, 32, 64)
+            if limits.framebufferColorSampleCounts & limits.framebufferDepthSampleCounts & n
+        ),
     )

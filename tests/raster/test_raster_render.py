@@ -95,3 +95,18 @@ def test_matches_reference(vk_ctx, assets, name):
     reference = np.array(Image.open(REFERENCES / f"{name}.png"))
     # lavapipe against lavapipe: only rounding differs; a wrong pass moves FLIP well over
     assert _flip(reference, image) < 0.02
+
+
+@pytest.mark.parametrize("msaa", [1, 2, 4, 8])
+def test_msaa_sample_counts(vk_ctx, msaa):
+    from himalaya.graph.errors import GraphError
+
+    if msaa not in vk_ctx.caps.msaa_sample_counts:
+        with pytest.raises(GraphError, match=f"needs {msaa} samples"):
+            renderer(vk_ctx, None, settings={"msaa": msaa})
+        pytest.skip(f"{vk_ctx.caps.device_name} renders only "
+                    f"{vk_ctx.caps.msaa_sample_counts} samples (the refusal was checked)")
+    with renderer(vk_ctx, None, settings={"msaa": msaa}) as r:
+        assert r.plan.resource("hdr_ms").samples == msaa
+        r.render(1)
+        assert_finite_resources(r)

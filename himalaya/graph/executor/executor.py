@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from himalaya.graph.compiler import PlanCache
+from himalaya.graph.errors import GraphError
 from himalaya.graph.executor.pass_context import Recording, Setup
 from himalaya.graph.executor.physical import PhysicalResources
 from himalaya.graph.executor.prepared import (
@@ -249,6 +250,7 @@ class Executor:
         self._state = self.cache.state_for(self.doc, self.options)
         self._plan = plan = self.cache.get(self.doc, self.options)
         nodes = self._state.node_map
+        self._check_device_limits(plan)
         self._phys = PhysicalResources(ctx, plan)
         default = ctx.resources.image(ctx.descriptors.bindless.defaults[BLACK])
         self._prepared = [{} for _ in range(FRAMES_IN_FLIGHT)]
@@ -286,6 +288,15 @@ class Executor:
         self.rebuilds += 1
         log.info("built plan %s: %d passes, %d barriers, %d resources", plan.pipeline,
                  len(plan.passes), len(plan.barriers), len(plan.resources))
+
+    def _check_device_limits(self, plan: Plan) -> None:
+        supported = self.ctx.caps.msaa_sample_counts
+        for r in plan.resources:
+            if r.samples not in supported:
+                raise GraphError(
+                    f"'{r.name}' needs {r.samples} samples, which {self.ctx.caps.device_name} "
+                    f"cannot render (it supports {', '.join(map(str, supported))}); "
+                    "set settings.msaa to one of those", file=self.doc.file)
 
     def _setup(self, instance: Pass, planned: Any, slots: dict[str, Any]) -> None:
         colors, depth, samples = attachment_formats(planned, slots, self._plan)
