@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from himalaya.rhi.structs import struct_dtype
+
 MAX_CASCADES = 4
 
 _FIELDS: list[tuple[str, object, int]] = [
@@ -48,14 +50,7 @@ _FIELDS: list[tuple[str, object, int]] = [
     ("pad", ("<u4", 2), 744),
 ]
 
-GLOBAL_UBO = np.dtype(
-    {
-        "names": [f[0] for f in _FIELDS],
-        "formats": [f[1] for f in _FIELDS],
-        "offsets": [f[2] for f in _FIELDS],
-        "itemsize": 752,
-    }
-)
+GLOBAL_UBO = struct_dtype(_FIELDS, 752)
 
 
 def default_frame_data() -> np.ndarray:

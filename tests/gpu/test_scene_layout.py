@@ -23,39 +23,25 @@ def _fill(dtype: np.dtype, counter) -> tuple[np.ndarray, list[float]]:
 
 def test_scene_structs_match_shader(vk_ctx):
     from himalaya.rhi import vk
-    from himalaya.rhi.commands import readback_buffer, upload_buffer
-    from himalaya.rhi.descriptors import PushDescriptorWriter
+    from himalaya.rhi.commands import upload_buffer
+
+    from .harness import dispatch_to_floats
 
     ctx = vk_ctx
     counter = iter(range(1, 10000))
     usage = vk.VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT
     handles, expected = [], []
+    # the shader reads Material, Instance, Draw, Light in this order
     for binding, dtype in ((2, MATERIAL), (3, INSTANCE), (4, DRAW), (1, LIGHT)):
         rec, values = _fill(dtype, counter)
         h = ctx.resources.create_buffer(f"layout{binding}", dtype.itemsize, usage, "device")
         upload_buffer(ctx, h, rec.view(np.uint8))
-        handles.append((binding, h))
-        expected.append(values)
-    order = [expected[0], expected[1], expected[2], expected[3]]
-    flat = [v for part in order for v in part]
-    out = ctx.resources.create_buffer("layout_out", 4 * len(flat), usage
-                                      | vk.VK_BUFFER_USAGE_TRANSFER_SRC_BIT, "device")
+        ctx.descriptors.write_global(0, binding, h)
+        handles.append(h)
+        expected.extend(values)
     try:
-        for binding, h in handles:
-            ctx.descriptors.write_global(0, binding, h)
-        pipe = ctx.pipelines.compute("tests/scene_layout.comp", push_kinds=("storage_buffer",))
-        writer = PushDescriptorWriter(ctx, ("storage_buffer",), [out])
-
-        def record(cmd):
-            pipe.bind(cmd)
-            ctx.descriptors.bind_standard_sets(cmd, pipe.bind_point, pipe.layout, 0)
-            writer.push(cmd, pipe.bind_point, pipe.layout)
-            vk.lib.vkCmdDispatch(cmd, 1, 1, 1)
-
-        ctx.commands.immediate(record)
-        got = readback_buffer(ctx, out).view(np.float32)
-        np.testing.assert_array_equal(got[: len(flat)], np.array(flat, np.float32))
+        got = dispatch_to_floats(ctx, "tests/scene_layout.comp", len(expected))
+        np.testing.assert_array_equal(got, np.array(expected, np.float32))
     finally:
-        for _, h in handles:
+        for h in handles:
             ctx.resources.destroy(h)
-        ctx.resources.destroy(out)

@@ -32,6 +32,17 @@ SHADOW_SAMPLER = SamplerDesc(min_filter="linear", mag_filter="linear", mip_filte
                              wrap_u="clamp", wrap_v="clamp", compare_op="GREATER_OR_EQUAL")
 
 
+def lit_slots(color: Slot) -> list[Slot]:
+    """The slots of a pass that shades scene surfaces into ``color``."""
+    return [
+        buffer_read("commands", usage=Usage.INDIRECT),
+        depth_read("depth"),
+        sampled("shadow_map", optional=True, sampler=SHADOW_SAMPLER),
+        buffer_read("light_grid", optional=True),
+        color,
+    ]
+
+
 @register_pass("forward")
 class Forward(Pass):
     """Shades opaque and alpha-masked surfaces once per sample (depth EQUAL after the
@@ -42,14 +53,8 @@ class Forward(Pass):
 
     @classmethod
     def declare(cls, params: PassParams, settings: Mapping[str, Any]) -> Sequence[Slot]:
-        return [
-            buffer_read("commands", usage=Usage.INDIRECT),
-            depth_read("depth"),
-            sampled("shadow_map", optional=True, sampler=SHADOW_SAMPLER),
-            buffer_read("light_grid", optional=True),
-            color_attachment("color", ImageDesc("rgba16f", samples=msaa(settings)),
-                             clear=(0.0, 0.0, 0.0, 0.0)),
-        ]
+        return lit_slots(color_attachment(
+            "color", ImageDesc("rgba16f", samples=msaa(settings)), clear=(0.0, 0.0, 0.0, 0.0)))
 
     alpha_modes: tuple[str, ...] = ("OPAQUE", "MASK")
 
@@ -94,13 +99,7 @@ class ForwardTransparent(Forward):
 
     @classmethod
     def declare(cls, params: PassParams, settings: Mapping[str, Any]) -> Sequence[Slot]:
-        return [
-            buffer_read("commands", usage=Usage.INDIRECT),
-            depth_read("depth"),
-            sampled("shadow_map", optional=True, sampler=SHADOW_SAMPLER),
-            buffer_read("light_grid", optional=True),
-            color_attachment("color", load="load"),
-        ]
+        return lit_slots(color_attachment("color", load="load"))
 
     def pipeline_options(self) -> dict[str, Any]:
         return {"depth_compare": "GREATER_OR_EQUAL", "depth_write": False, "blend": "alpha"}

@@ -3,17 +3,7 @@ and a GPU test checks every offset."""
 
 from __future__ import annotations
 
-import numpy as np
-
-
-def _dtype(fields: list[tuple[str, object, int]], size: int) -> np.dtype:
-    return np.dtype({
-        "names": [f[0] for f in fields],
-        "formats": [f[1] for f in fields],
-        "offsets": [f[2] for f in fields],
-        "itemsize": size,
-    })
-
+from himalaya.rhi.structs import struct_dtype as _dtype
 
 # Interleaved vertex of the merged vertex buffer (vertex input, not std430).
 VERTEX = _dtype([
