@@ -21,6 +21,7 @@ from himalaya.rhi.shaders import ShaderCompileError, ShaderCompiler
 
 if TYPE_CHECKING:
     from himalaya.rhi.context import Context
+    from himalaya.rhi.rt_pipeline import RayTracingDesc, RayTracingPipeline
 
 log = logging.getLogger("himalaya.vulkan")
 
@@ -229,6 +230,21 @@ class PipelineCache:
             name, build(), layout, vk.VK_PIPELINE_BIND_POINT_GRAPHICS, frozenset(sources), build
         )
         self.ctx.debug.set_name(pipeline.vk, vk.VK_OBJECT_TYPE_PIPELINE, name)
+        self._pipelines[key] = pipeline
+        return pipeline
+
+    def ray_tracing(self, desc: RayTracingDesc) -> RayTracingPipeline:
+        """A ray-tracing pipeline with its shader binding table (see rt_pipeline)."""
+        # rt_pipeline builds on Pipeline, so it is imported here rather than at the top
+        from himalaya.rhi.rt_pipeline import RayTracingPipeline, create_ray_tracing_pipeline
+
+        key = ("ray_tracing", *desc.key())
+        found = self._pipelines.get(key)
+        if found is not None:
+            assert isinstance(found, RayTracingPipeline)
+            return found
+        pipeline = create_ray_tracing_pipeline(self.ctx, self.shaders, self.disk.handle, desc)
+        self.ctx.debug.set_name(pipeline.vk, vk.VK_OBJECT_TYPE_PIPELINE, pipeline.name)
         self._pipelines[key] = pipeline
         return pipeline
 

@@ -63,6 +63,18 @@ for _name, _value in _MISSING.items():
     if _g.get(_name) is None:
         _g[_name] = _value
 
+# Values the binding has wrong (it numbered the NV ray-tracing aliases as the KHR ones);
+# the registry's. The wrong shader-group structure type crashes the validation layer.
+_WRONG: dict[str, int] = {
+    "VK_PIPELINE_BIND_POINT_RAY_TRACING_KHR": 1000165000,
+    "VK_STRUCTURE_TYPE_RAY_TRACING_PIPELINE_CREATE_INFO_KHR": 1000150015,
+    "VK_STRUCTURE_TYPE_RAY_TRACING_SHADER_GROUP_CREATE_INFO_KHR": 1000150016,
+    "VK_STRUCTURE_TYPE_RAY_TRACING_PIPELINE_INTERFACE_CREATE_INFO_KHR": 1000150018,
+    "VK_INDEX_TYPE_NONE_KHR": 1000165000,
+    "VK_GEOMETRY_INSTANCE_TRIANGLE_FRONT_COUNTERCLOCKWISE_BIT_KHR": 0x00000002,
+}
+_g.update(_WRONG)
+
 # ~0ULL is -1 in the package, which cffi refuses for a VkDeviceSize field.
 VK_WHOLE_SIZE = 0xFFFFFFFFFFFFFFFF
 

@@ -46,11 +46,15 @@ class GpuScene:
         arrays = self.arrays = build_arrays(scene)
         self._owned: list[BufferHandle] = []
         storage = vk.VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT
+        geometry = storage
+        if ctx.caps.ray_tracing:
+            from himalaya.scene.gpu.accel import GEOMETRY_USAGE
+
+            geometry |= GEOMETRY_USAGE  # acceleration-structure build inputs
         self.vertex_buffer = self._upload(
-            "scene.vertices", arrays.vertices,
-            vk.VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | storage)
+            "scene.vertices", arrays.vertices, vk.VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | geometry)
         self.index_buffer = self._upload(
-            "scene.indices", arrays.indices, vk.VK_BUFFER_USAGE_INDEX_BUFFER_BIT | storage)
+            "scene.indices", arrays.indices, vk.VK_BUFFER_USAGE_INDEX_BUFFER_BIT | geometry)
         texture_indices = bind_textures(ctx, scene, arrays.material_textures)
         self._apply_textures(arrays, texture_indices)
         self.texture_count = len({i for i in texture_indices.values()})

@@ -1,0 +1,28 @@
+#version 460
+// RT tests: the second hit group, reached through an instance's SBT record offset;
+// it reports the custom index plus 1000.
+#extension GL_EXT_ray_tracing : require
+
+struct Primary {
+    float t;
+    int primitive;
+    int custom;
+    int geometry;
+    vec2 bary;
+    uint front;
+    uint any_hits;
+    int instance;
+};
+
+layout(location = 0) rayPayloadInEXT Primary hit;
+hitAttributeEXT vec2 attribs;
+
+void main() {
+    hit.t = gl_HitTEXT;
+    hit.primitive = gl_PrimitiveID;
+    hit.custom = gl_InstanceCustomIndexEXT + 1000;
+    hit.geometry = gl_GeometryIndexEXT;
+    hit.bary = attribs;
+    hit.front = gl_HitKindEXT == gl_HitKindFrontFacingTriangleEXT ? 1u : 0u;
+    hit.instance = gl_InstanceID;
+}
