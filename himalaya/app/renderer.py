@@ -71,7 +71,9 @@ class Renderer:
         self._textures = SceneTextures()
         self.gpu_scene = GpuScene(self.ctx, self.scene, self._textures)
         self.ibl = None
+        self.pt_scene = None
         self.sun: Light | None = None
+        self._equirect: np.ndarray | None = None
         try:
             self._setup_lighting(env, env_size)
             features = set(self.scene.features())
@@ -82,6 +84,12 @@ class Renderer:
             settings = {**(settings or {}), "scene_draws": self.gpu_scene.draw_count}
             options = CompileOptions(viewport=size, features=frozenset(features),
                                      overrides=overrides or {}, settings=settings)
+            from himalaya.graph.compiler import compile_plan
+
+            if any(p.kind == "ray_tracing" for p in compile_plan(pipeline, options).passes):
+                from himalaya.scene.gpu.pt_scene import PtScene
+
+                self.pt_scene = PtScene(self.ctx, self.gpu_scene, self._equirect)
             self.executor = Executor(self.ctx, pipeline, options, scene=self.gpu_scene,
                                      camera=self._camera(camera))
         except BaseException:
@@ -100,6 +108,10 @@ class Renderer:
         """The display image (the pipeline's first output) after ``frames`` frames."""
         self.executor.render(frames)
         return self.executor.readback()
+
+    def set_camera(self, index: int | None) -> None:
+        """Switch to glTF camera ``index`` (None: the framing view); restarts histories."""
+        self.executor.set_view(self._camera(index))
 
     def render_hdr(self, frames: int = 1) -> np.ndarray:
         """Linear HDR radiance before exposure and tonemapping: (h, w, 4) float32."""
@@ -178,6 +190,7 @@ class Renderer:
                 raise UsageError(str(exc)) from None
         from himalaya.scene.ibl.baker import IBLBaker
 
+        self._equirect = equirect
         cube = max(16, 1 << int(math.log2(max(16, env_size))))
         self.ibl = IBLBaker(self.ctx).bake_cached(
             equirect, cube_size=cube, irradiance_size=max(8, cube // 8))
@@ -207,6 +220,9 @@ class Renderer:
         if self.ctx is None:
             return
         self.ctx.wait_idle()
+        if self.pt_scene is not None:
+            self.pt_scene.destroy()
+            self.pt_scene = None
         if self.ibl is not None:
             self.ibl.destroy(self.ctx)
             self.ibl = None

@@ -47,6 +47,17 @@ class PassSetup(Protocol):
     ) -> Any: ...
 
 
+    def ray_tracing(
+        self,
+        raygen: str,
+        miss: tuple[str, ...],
+        hit_groups: tuple[tuple[str | None, str | None], ...],
+        *,
+        defines: dict[str, str] | None = None,
+        push_constant_size: int = 0,
+    ) -> Any: ...
+
+
 class PassRecording(Protocol):
     """One pass's view of the command buffer being recorded.
 
@@ -70,6 +81,8 @@ class PassRecording(Protocol):
     def dispatch_image(self, slot: str, local: tuple[int, int] = (8, 8)) -> None: ...
 
     def draw(self, vertex_count: int, instance_count: int = 1) -> None: ...
+
+    def trace(self, pipeline: Any, width: int, height: int) -> None: ...
 
     scene: Any
 

@@ -26,7 +26,11 @@ BINDLESS_SET = 1
 PUSH_SET = 2
 
 GLOBAL_UBO_BINDING = 0
-GLOBAL_STORAGE_BINDINGS = (1, 2, 3, 4)
+# 1 lights, 2 materials, 3 instances, 4 draws, 5 ray-tracing geometry info,
+# 7 environment sampling table, 8 emissive triangles (shaders/common/scene.glsl, pt/)
+GLOBAL_STORAGE_BINDINGS = (1, 2, 3, 4, 5, 7, 8)
+# the scene's TLAS, present when the device ray traces
+GLOBAL_TLAS_BINDING = 6
 
 BINDLESS_TEXTURES = 4096
 BINDLESS_CUBEMAPS = 256
@@ -112,22 +116,24 @@ class Descriptors:
         self._pipeline_layouts: dict[tuple[tuple[str, ...], int, bool], Any] = {}
 
         partially = vk.VK_DESCRIPTOR_BINDING_PARTIALLY_BOUND_BIT
+        storage = vk.VK_DESCRIPTOR_TYPE_STORAGE_BUFFER
+        tlas = vk.VK_DESCRIPTOR_TYPE_ACCELERATION_STRUCTURE_KHR
+        # bindings 0..8 in order; without ray tracing binding 6 is a (never written)
+        # storage buffer, so the numbering stays the same on every device
         global_types = [vk.VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER] + [
-            vk.VK_DESCRIPTOR_TYPE_STORAGE_BUFFER
-        ] * len(GLOBAL_STORAGE_BINDINGS)
+            tlas if (b == GLOBAL_TLAS_BINDING and ctx.caps.ray_tracing) else storage
+            for b in range(1, 9)
+        ]
         self.global_layout = _set_layout(
             device, global_types, [1] * len(global_types), 0, [partially] * len(global_types)
         )
-        self.global_pool = _pool(
-            device,
-            {
-                vk.VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER: frames_in_flight,
-                vk.VK_DESCRIPTOR_TYPE_STORAGE_BUFFER: frames_in_flight
-                * len(GLOBAL_STORAGE_BINDINGS),
-            },
-            frames_in_flight,
-            0,
-        )
+        sizes = {
+            vk.VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER: frames_in_flight,
+            storage: frames_in_flight * 8,
+        }
+        if ctx.caps.ray_tracing:
+            sizes[tlas] = frames_in_flight
+        self.global_pool = _pool(device, sizes, frames_in_flight, 0)
         self.global_sets = _allocate_sets(
             device, self.global_pool, self.global_layout, frames_in_flight
         )
@@ -199,6 +205,24 @@ class Descriptors:
             if binding == GLOBAL_UBO_BINDING
             else vk.VK_DESCRIPTOR_TYPE_STORAGE_BUFFER
         )
+        vk.lib.vkUpdateDescriptorSets(self.device, 1, w, 0, vk.ffi.NULL)
+
+    def write_global_tlas(self, frame: int, accel: Any) -> None:
+        """Point set 0's TLAS binding of ``frame`` at an acceleration structure."""
+        if not self.ctx.caps.ray_tracing:
+            raise RuntimeError("this device has no ray tracing: set 0 has no TLAS binding")
+        handles = vk.ffi.new("VkAccelerationStructureKHR[1]", [accel.vk])
+        info = vk.ffi.new("VkWriteDescriptorSetAccelerationStructureKHR*")
+        info.sType = vk.VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET_ACCELERATION_STRUCTURE_KHR
+        info.accelerationStructureCount = 1
+        info.pAccelerationStructures = handles
+        w = vk.ffi.new("VkWriteDescriptorSet*")
+        w.sType = vk.VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET
+        w.pNext = info
+        w.dstSet = self.global_sets[frame]
+        w.dstBinding = GLOBAL_TLAS_BINDING
+        w.descriptorCount = 1
+        w.descriptorType = vk.VK_DESCRIPTOR_TYPE_ACCELERATION_STRUCTURE_KHR
         vk.lib.vkUpdateDescriptorSets(self.device, 1, w, 0, vk.ffi.NULL)
 
     # -- set 1 ---------------------------------------------------------------------------

@@ -93,17 +93,19 @@ class EmitterTable:
 
 
 def emitter_table(scene: object) -> EmitterTable:
-    """Every triangle of every instance whose material emits, chosen by power
-    (luminance of the emissive factor times area; emissive textures modulate the
-    radiance at the hit but not the choice)."""
+    """Every triangle of every instance whose material emits a constant radiance (the
+    emissive factor, no texture), chosen by power: luminance x area x pi. Textured
+    emitters are left to BSDF sampling, where their MIS weight is then 1."""
     tris, rad = [], []
     for inst in scene.instances:  # type: ignore[attr-defined]
         model = np.asarray(inst.transform, np.float64)
         for prim in scene.meshes[inst.mesh].primitives:  # type: ignore[attr-defined]
             if prim.material < 0:
                 continue
-            emissive = np.asarray(scene.materials[prim.material].emissive)  # type: ignore
-            if not (emissive > 0.0).any():
+            material = scene.materials[prim.material]  # type: ignore[attr-defined]
+            emissive = np.asarray(material.emissive)
+            # textured emission varies over the triangle: found by BSDF sampling only
+            if not (emissive > 0.0).any() or "emissive" in material.textures:
                 continue
             world = prim.positions.astype(np.float64) @ model[:3, :3].T + model[:3, 3]
             t = world[prim.indices.reshape(-1, 3)]

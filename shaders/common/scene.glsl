@@ -72,7 +72,13 @@ vec2 material_uv(Material m, int slot, vec2 uv0, vec2 uv1) {
 }
 
 vec4 sample_material(Material m, int slot, vec2 uv0, vec2 uv1) {
+#ifdef MATERIAL_LOD0
+    // ray-tracing stages have no derivatives: the finest mip
+    return textureLod(bindless_textures[nonuniformEXT(m.tex[slot])],
+                      material_uv(m, slot, uv0, uv1), 0.0);
+#else
     return texture(bindless_textures[nonuniformEXT(m.tex[slot])], material_uv(m, slot, uv0, uv1));
+#endif
 }
 
 #endif

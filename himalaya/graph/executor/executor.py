@@ -80,6 +80,7 @@ class Executor:
         self.scene = scene
         self.camera = camera
         self._written_camera: Any = None
+        self._history_base = 0  # frame since which histories accumulate
         self.frame = 0  # frames since the last rebuild: the history is valid when > 0
         self.total_frames = 0
         self.rebuilds = 0
@@ -134,7 +135,7 @@ class Executor:
         fd["delta_time"] = now - float(fd["time"])
         fd["time"] = now
         fd["frame"] = self.total_frames
-        fd["history_frames"] = self.frame
+        fd["history_frames"] = self.frame - self._history_base
         if self.camera is not None and self.camera is not self._written_camera:
             self._write_camera(fd)
             self._written_camera = self.camera
@@ -162,8 +163,16 @@ class Executor:
         return dict(self._last_ms)
 
     def set_view(self, camera: Any) -> None:
-        """The camera for the next frames (a himalaya.scene.camera.View)."""
+        """The camera for the next frames (a himalaya.scene.camera.View); a new camera
+        invalidates every history (accumulation restarts)."""
+        if camera is not self.camera:
+            self.reset_history()
         self.camera = camera
+
+    def reset_history(self) -> None:
+        """From the next frame on, history reads see no valid history (history_frames 0).
+        The images keep their roles: only the count restarts."""
+        self._history_base = self.frame
 
     def _write_camera(self, fd: np.ndarray) -> None:
         c = self.camera
@@ -206,6 +215,7 @@ class Executor:
             planned = self._plan.pass_(pass_name)
             self._setup(instance, planned, {s.name: s for s in node.slots})
             self._record()
+            self.reset_history()
 
     def readback(self, resource: str | None = None) -> np.ndarray:
         """The resource as the last rendered frame left it (the first output by default)."""
@@ -285,6 +295,7 @@ class Executor:
         self._submitter = FrameSubmitter(ctx, plan, FRAMES_IN_FLIGHT)
         self._record()
         self.frame = 0
+        self._history_base = 0
         self.rebuilds += 1
         log.info("built plan %s: %d passes, %d barriers, %d resources", plan.pipeline,
                  len(plan.passes), len(plan.barriers), len(plan.resources))

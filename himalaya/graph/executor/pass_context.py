@@ -70,6 +70,27 @@ class Setup:
         ))
 
 
+    def ray_tracing(
+        self,
+        raygen: str,
+        miss: tuple[str, ...],
+        hit_groups: tuple[tuple[str | None, str | None], ...],
+        *,
+        defines: dict[str, str] | None = None,
+        push_constant_size: int = 0,
+    ) -> Pipeline:
+        """Hit groups as (closest hit, any hit) pairs; recursion depth 1 (paths are traced
+        iteratively in the raygen shader)."""
+        from himalaya.rhi.rt_pipeline import HitGroup, RayTracingDesc
+
+        return self._ctx.pipelines.ray_tracing(RayTracingDesc(
+            raygen=raygen, miss=miss,
+            hit_groups=tuple(HitGroup(closest_hit=c, any_hit=a) for c, a in hit_groups),
+            defines=defines, push_kinds=self.push_kinds,
+            push_constant_size=push_constant_size, bound_set=True,
+        ))
+
+
 class Recording:
     """Records one pass into one command buffer, for one frame slot (= temporal parity)."""
 
@@ -133,6 +154,9 @@ class Recording:
     def dispatch_image(self, slot: str, local: tuple[int, int] = (8, 8)) -> None:
         w, h = self.extent(slot)
         self.dispatch(-(-w // local[0]), -(-h // local[1]), 1)
+
+    def trace(self, pipeline: Any, width: int, height: int) -> None:
+        pipeline.trace(self._cmd, width, height)
 
     def draw(self, vertex_count: int, instance_count: int = 1) -> None:
         vk.lib.vkCmdDraw(self._cmd, vertex_count, instance_count, 0, 0)

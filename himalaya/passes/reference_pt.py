@@ -1,0 +1,57 @@
+"""The reference path tracer: the ground truth the raster path is measured against."""
+
+from __future__ import annotations
+
+import struct
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from himalaya.graph.pass_api import Pass, PassParams, knob
+from himalaya.graph.recording import PassRecording, PassSetup
+from himalaya.graph.registry import register_pass
+from himalaya.graph.slots import ImageDesc, Slot, storage_read, storage_write
+
+
+@register_pass("reference_pt")
+class ReferencePathTracer(Pass):
+    """Accumulates one path per pixel and frame into ``radiance`` (rgb: the mean of the
+    accepted samples, a: how many were accepted; NaN/Inf samples are rejected and the
+    shortfall is the rejected count) and first-hit ``albedo`` and ``normal`` for the
+    denoiser. Wire each ``*_history`` slot to the same resource's ``.history``. Any
+    change (camera, parameter, resize) restarts the accumulation."""
+
+    kind = "ray_tracing"
+    requires = ("ray_tracing",)
+
+    class Params(PassParams):
+        max_bounces: int = knob(8, "longest path, in bounces after the camera ray",
+                                ge=0, le=64)
+        rr_start: int = knob(3, "bounce from which Russian roulette may end a path",
+                             ge=1, le=64)
+        clamp: float = knob(0.0, "largest radiance of one sample; 0 keeps the estimate "
+                            "unbiased (the default)", unit="W/(sr·m²)", ge=0.0)
+
+    @classmethod
+    def declare(cls, params: PassParams, settings: Mapping[str, Any]) -> Sequence[Slot]:
+        return [
+            storage_read("radiance_history", history=True),
+            storage_read("albedo_history", history=True),
+            storage_read("normal_history", history=True),
+            storage_write("radiance", ImageDesc("rgba32f")),
+            storage_write("albedo", ImageDesc("rgba16f")),
+            storage_write("normal", ImageDesc("rgba16f")),
+        ]
+
+    def setup(self, setup: PassSetup) -> None:
+        self.pipeline = setup.ray_tracing(
+            "pt/pt.rgen", ("pt/pt.rmiss", "pt/pt_shadow.rmiss"),
+            (("pt/pt.rchit", "pt/pt.rahit"),), push_constant_size=16)
+
+    def record(self, rec: PassRecording) -> None:
+        p = self.params
+        assert isinstance(p, ReferencePathTracer.Params)
+        rec.bind(self.pipeline)
+        rec.push_constants(self.pipeline, struct.pack("<IIfI", p.max_bounces, p.rr_start,
+                                                      p.clamp, 0))
+        w, h = rec.extent("radiance")
+        rec.trace(self.pipeline, w, h)

@@ -1,0 +1,78 @@
+"""What the path tracer needs beyond the GPU scene, bound at set 0: the acceleration
+structures (binding 6) and geometry info (5), the environment's sampling table (7) and
+the emissive-triangle table (8). Built once per scene and environment."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from himalaya.rhi import vk
+from himalaya.rhi.commands import upload_buffer, upload_image
+from himalaya.rhi.context import Context
+from himalaya.rhi.desc import ImageDesc
+from himalaya.rhi.handles import BufferHandle, ImageHandle
+from himalaya.scene.gpu.accel import SceneAccel
+from himalaya.scene.light_sampling import emitter_table, environment_table
+
+GEOMETRY_INFO_BINDING, ENV_TABLE_BINDING, EMITTERS_BINDING = 5, 7, 8
+STORAGE = vk.VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT
+
+
+class PtScene:
+    def __init__(self, ctx: Context, gpu_scene: object, equirect: np.ndarray | None) -> None:
+        self.ctx = ctx
+        self.accel = SceneAccel.build(ctx, gpu_scene)  # type: ignore[arg-type]
+        self._buffers: list[BufferHandle] = []
+        self.env_image: ImageHandle | None = None
+        self.env_index = 0
+        env_data = self._environment(equirect)
+        emit = emitter_table(gpu_scene.scene)  # type: ignore[attr-defined]
+        self.emitter_count = emit.count
+        header = np.array([emit.count, 0, 4, 4 + emit.count + 1], np.uint32)
+        header[1] = np.float32(emit.total_power).view(np.uint32)
+        tris = np.concatenate([emit.vertices, emit.radiance[:, None, :]], axis=1)
+        tris4 = np.concatenate([tris, np.zeros((emit.count, 4, 1), np.float32)], axis=2)
+        payload = np.concatenate([emit.cdf, tris4.reshape(-1)]).astype(np.float32)
+        emitters = self._upload("pt.emitters", np.concatenate([header.view(np.uint8),
+                                                               payload.view(np.uint8)]))
+        env = self._upload("pt.environment", env_data)
+        for frame in range(ctx.frames_in_flight):
+            ctx.descriptors.write_global(frame, GEOMETRY_INFO_BINDING, self.accel.geometry_info)
+            ctx.descriptors.write_global_tlas(frame, self.accel.tlas)
+            ctx.descriptors.write_global(frame, ENV_TABLE_BINDING, env)
+            ctx.descriptors.write_global(frame, EMITTERS_BINDING, emitters)
+
+    def _environment(self, equirect: np.ndarray | None) -> np.ndarray:
+        if equirect is None:
+            return np.zeros(4, np.uint32).view(np.uint8)
+        rgba = np.zeros((*equirect.shape[:2], 4), np.float32)
+        rgba[..., :3] = np.nan_to_num(equirect[..., :3], nan=0.0, posinf=0.0).clip(min=0.0)
+        h, w = rgba.shape[:2]
+        self.env_image = self.ctx.resources.create_image(
+            "pt.environment", ImageDesc("rgba32f", w, h))
+        upload_image(self.ctx, self.env_image, rgba, "SHADER_READ_ONLY_OPTIMAL")
+        self.env_index = self.ctx.descriptors.register_texture(self.env_image, "nearest_clamp")
+        table = environment_table(rgba)
+        header = np.array([w, h, 0, self.env_index], np.uint32)
+        header[2] = np.float32(table.pdf_scale).view(np.uint32)
+        cdf = np.concatenate([table.marginal_cdf, table.conditional_cdf.reshape(-1)])
+        return np.concatenate([header.view(np.uint8), cdf.astype(np.float32).view(np.uint8)])
+
+    def _upload(self, name: str, data: np.ndarray) -> BufferHandle:
+        raw = np.ascontiguousarray(data).view(np.uint8).reshape(-1)
+        if raw.size < 16:
+            raw = np.concatenate([raw, np.zeros(16 - raw.size, np.uint8)])
+        h = self.ctx.resources.create_buffer(name, raw.size, STORAGE, "device")
+        upload_buffer(self.ctx, h, raw)
+        self._buffers.append(h)
+        return h
+
+    def destroy(self) -> None:
+        self.accel.destroy()
+        for h in self._buffers:
+            self.ctx.resources.destroy(h)
+        self._buffers.clear()
+        if self.env_image is not None:
+            self.ctx.descriptors.release_texture(self.env_index)
+            self.ctx.resources.destroy(self.env_image)
+            self.env_image = None
