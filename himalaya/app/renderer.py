@@ -193,7 +193,8 @@ class Renderer:
         self._equirect = equirect
         cube = max(16, 1 << int(math.log2(max(16, env_size))))
         self.ibl = IBLBaker(self.ctx).bake_cached(
-            equirect, cube_size=cube, irradiance_size=max(8, cube // 8))
+            equirect, cube_size=cube, irradiance_size=max(8, cube // 8),
+            specular_mips=min(6, int(math.log2(cube)) + 1))
         self._env_mean = float(np.mean(equirect))
 
     def _write_static_frame_data(self) -> None:

@@ -25,10 +25,13 @@ vec2 ld_sample(uint pixel_seed, uint sample_index, uint dimension) {
 // Wächter & Binder, "A Fast and Robust Method for Avoiding Self-Intersection" (Ray
 // Tracing Gems, ch. 6): move the origin off the surface by a few ULPs of its own
 // magnitude along the geometric normal, so it holds far from the world origin too.
+// The hit position is interpolated in object space and transformed once, so its error
+// is about one ULP of the world position: 16 ULPs (the paper uses 256 for positions
+// interpolated in world space) keep the offset small next to the geometry.
 vec3 offset_ray(vec3 p, vec3 n) {
     const float origin = 1.0 / 32.0;
     const float float_scale = 1.0 / 65536.0;
-    const float int_scale = 256.0;
+    const float int_scale = 16.0;
     ivec3 of_i = ivec3(int_scale * n);
     vec3 p_i = vec3(
         intBitsToFloat(floatBitsToInt(p.x) + (p.x < 0.0 ? -of_i.x : of_i.x)),

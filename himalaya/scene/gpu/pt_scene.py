@@ -28,7 +28,8 @@ class PtScene:
         env_data = self._environment(equirect)
         emit = emitter_table(gpu_scene.scene)  # type: ignore[attr-defined]
         self.emitter_count = emit.count
-        header = np.array([emit.count, 0, 4, 4 + emit.count + 1], np.uint32)
+        # data[] starts after the four header words: the CDF, then the triangles
+        header = np.array([emit.count, 0, 0, emit.count + 1], np.uint32)
         header[1] = np.float32(emit.total_power).view(np.uint32)
         tris = np.concatenate([emit.vertices, emit.radiance[:, None, :]], axis=1)
         tris4 = np.concatenate([tris, np.zeros((emit.count, 4, 1), np.float32)], axis=2)
