@@ -5,6 +5,7 @@ the guard fixture fails on any validation message."""
 
 from __future__ import annotations
 
+import itertools
 from pathlib import Path
 
 import numpy as np
@@ -152,5 +153,5 @@ def test_error_falls_as_one_over_sqrt_n(vk_ctx):
         img = trace(vk_ctx, _lamp_scene(), spp, size=size, env=None, max_bounces=2)
         errors.append(float(np.sqrt(np.mean((img - reference) ** 2))))
     # x4 samples: error / 2 in expectation; allow the statistics some slack
-    for a, b in zip(errors, errors[1:], strict=False):
+    for a, b in itertools.pairwise(errors):
         assert 1.4 < a / b < 3.0, errors
