@@ -29,6 +29,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     from himalaya.app import bench_frame
 
     bench_frame.add_parser(bsub)
+    bench_frame.add_pt_parser(bsub)
 
 
 def bench_graph(

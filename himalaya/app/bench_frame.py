@@ -11,10 +11,13 @@ import json
 import statistics
 import time
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
 from himalaya.scene.scene_data import Instance, SceneData
+
+PT_PIPELINE = Path(__file__).resolve().parents[2] / "pipelines" / "reference_pt.yaml"
 
 
 def replicate(scene: SceneData, copies: int) -> SceneData:
@@ -44,6 +47,50 @@ def add_parser(bsub: argparse._SubParsersAction) -> None:
                    help="repeat every instance this many times")
     p.add_argument("--format", choices=("text", "json"), default="text")
     p.set_defaults(run=run)
+
+
+def add_pt_parser(bsub: argparse._SubParsersAction) -> None:
+    from himalaya.app.render_command import add_scene_render_arguments
+
+    p = bsub.add_parser("pt", help="path-tracing throughput: million paths per second")
+    add_scene_render_arguments(p)
+    p.set_defaults(pipeline=str(PT_PIPELINE), size=(256, 256))
+    p.add_argument("--frames", type=int, default=32, help="frames (one path per pixel)")
+    p.add_argument("--warmup", type=int, default=4)
+    p.add_argument("--max-bounces", type=int, default=8)
+    p.add_argument("--format", choices=("text", "json"), default="text")
+    p.set_defaults(run=run_pt)
+
+
+def run_pt(args: argparse.Namespace) -> int:
+    from himalaya.app.options import parse_overrides
+    from himalaya.app.renderer import Renderer
+
+    overrides = parse_overrides(args.overrides)
+    overrides.setdefault("trace", {})["max_bounces"] = args.max_bounces
+    env = None if args.env == "none" else args.env
+    with Renderer(args.scene, args.pipeline, size=args.size, env=env, camera=args.camera,
+                  overrides=overrides) as r:
+        pt = r.path_tracer()
+        if pt is None:
+            from himalaya.app.errors import UsageError
+
+            raise UsageError(f"{args.pipeline} has no path-tracing pass")
+        result = bench_frame(r, args.frames, args.warmup)
+    ms = result["gpu_ms"][pt.name]  # type: ignore[index]
+    w, h = result["width"], result["height"]
+    out = {
+        "mpaths_per_s": w * h / (ms * 1e-3) / 1e6,  # type: ignore[operator]
+        "width": w, "height": h, "max_bounces": args.max_bounces,
+        "trace_ms_median": ms, "device": result["device"],
+    }
+    if args.format == "json":
+        print(json.dumps(out))
+    else:
+        print(f"{out['device']}: {w}x{h}, max {args.max_bounces} bounces: "
+              f"{out['mpaths_per_s']:.2f} Mpaths/s ({ms:.3f} ms per frame of one path "
+              "per pixel)")
+    return 0
 
 
 def bench_frame(renderer: object, frames: int, warmup: int) -> dict[str, object]:

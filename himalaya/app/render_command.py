@@ -33,6 +33,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help=".png (display image), .exr (linear HDR before exposure and "
                         "tonemapping) or .npy (raw values of the output)")
     p.add_argument("--frames", type=int, default=1, help="frames to render before writing")
+    p.add_argument("--spp", type=int, default=None,
+                   help="samples per pixel of an accumulating pipeline (the path tracer "
+                        "takes one per frame): the same as --frames")
+    p.add_argument("--denoise", action="store_true",
+                   help="denoise the path tracer's result with OIDN (albedo and normal "
+                        "AOVs as guides) before writing")
     p.add_argument("--resource", help="write this graph resource instead of the first output")
     p.set_defaults(run=run)
 
@@ -48,12 +54,20 @@ def open_renderer(args: argparse.Namespace) -> Renderer:
 def run(args: argparse.Namespace) -> int:
     from himalaya.app.image_io import write_image
 
-    if args.frames < 1:
-        raise UsageError("--frames must be at least 1")
+    frames = args.spp if args.spp is not None else args.frames
+    if frames < 1:
+        raise UsageError("--frames/--spp must be at least 1")
+    exr = args.output.lower().endswith(".exr")
     with open_renderer(args) as r:
-        r.executor.render(args.frames)
-        hdr = args.output.lower().endswith(".exr") and args.resource is None
-        image = r.executor.readback(r.hdr_resource() if hdr else args.resource)
+        r.executor.render(frames)
+        notes = r.path_tracing_notes(frames)
+        if args.denoise:
+            image = r.denoised(exr)
+        else:
+            image = r.executor.readback(r.hdr_resource() if exr and args.resource is None
+                                        else args.resource)
     path = write_image(args.output, image)
-    print(f"wrote {path} ({image.shape[1]}x{image.shape[0]}, {args.frames} frame(s))")
+    for note in notes:
+        print(note)
+    print(f"wrote {path} ({image.shape[1]}x{image.shape[0]}, {frames} frame(s))")
     return 0

@@ -109,6 +109,57 @@ class Renderer:
         self.executor.render(frames)
         return self.executor.readback()
 
+    def path_tracer(self) -> Any:
+        """The plan's path-tracing pass, or None."""
+        for p in self.plan.passes:
+            if p.kind == "ray_tracing":
+                return p
+        return None
+
+    def path_tracing_notes(self, samples: int) -> list[str]:
+        """What a user must know about a path-traced result: rejected samples, a clamp."""
+        from himalaya.app.pt_output import rejected_samples
+
+        pt = self.path_tracer()
+        if pt is None:
+            return []
+        radiance = self.executor.readback(self._slot_resource(pt, "radiance"))
+        notes = [f"path tracer: {samples} samples per pixel, "
+                 f"{rejected_samples(radiance, samples)} NaN/Inf samples rejected"]
+        clamp = self.executor.params_of(pt.name).get("clamp", 0.0)
+        if clamp:
+            notes.append(f"path tracer: samples clamped to {clamp} (biased: not a reference)")
+        return notes
+
+    def denoised(self, hdr: bool) -> np.ndarray:
+        """The path tracer's radiance denoised by OIDN with its albedo and normal AOVs:
+        linear (h, w, 3) float32 when ``hdr``, else the display image."""
+        from himalaya.app.pt_output import display
+        from himalaya.scene.denoise import denoise
+
+        pt = self.path_tracer()
+        if pt is None:
+            raise UsageError(f"--denoise needs a path-tracing pipeline; {self.plan.file} has none")
+        ex = self.executor
+        color = ex.readback(self._slot_resource(pt, "radiance"))
+        albedo = ex.readback(self._slot_resource(pt, "albedo"))
+        normal = ex.readback(self._slot_resource(pt, "normal"))
+        clean = denoise(color[..., :3], albedo=albedo[..., :3], normal=normal[..., :3])
+        if hdr:
+            return clean
+        tonemap = next((p for p in self.plan.passes if p.type == "tonemap"), None)
+        scale = float(ex.frame_data["exposure"])
+        operator = "aces"
+        if tonemap is not None:
+            params = ex.params_of(tonemap.name)
+            scale = 2.0 ** params["exposure"] * (scale if params["metered"] else 1.0)
+            operator = params["operator"]
+        return display(clean, scale, operator)
+
+    @staticmethod
+    def _slot_resource(planned: Any, slot: str) -> str:
+        return next(s.resource for s in planned.slots if s.slot == slot)
+
     def set_camera(self, index: int | None) -> None:
         """Switch to glTF camera ``index`` (None: the framing view); restarts histories."""
         self.executor.set_view(self._camera(index))

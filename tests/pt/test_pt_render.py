@@ -155,3 +155,27 @@ def test_error_falls_as_one_over_sqrt_n(vk_ctx):
     # x4 samples: error / 2 in expectation; allow the statistics some slack
     for a, b in itertools.pairwise(errors):
         assert 1.4 < a / b < 3.0, errors
+
+
+def test_alpha_masked_geometry_casts_correct_shadows(vk_ctx):
+    """A masked plane between the lamp and the floor: cut out (alpha under the cutoff) it
+    lets the light through, kept it casts a shadow."""
+    from himalaya.scene.procedural import plane
+    from himalaya.scene.scene_data import Instance, Material, Mesh
+
+    def with_screen(alpha: float):
+        scene = _lamp_scene()
+        scene.materials.append(Material(base_color=(1, 1, 1, alpha), alpha_mode="MASK",
+                                        alpha_cutoff=0.5, double_sided=True))
+        scene.meshes.append(Mesh("screen", [plane(3.0, 1, material=2)]))
+        t = np.eye(4)
+        t[1, 3] = 1.5
+        scene.instances.append(Instance(3, t))
+        return scene
+
+    bare = trace(vk_ctx, _lamp_scene(), 8, env=None)
+    cut = trace(vk_ctx, with_screen(0.2), 8, env=None)
+    kept = trace(vk_ctx, with_screen(0.9), 8, env=None)
+    floor = (slice(22, 32), slice(8, 40))
+    assert abs(cut[floor].mean() - bare[floor].mean()) < 0.05 * bare[floor].mean()
+    assert kept[floor].mean() < 0.5 * bare[floor].mean()

@@ -147,6 +147,10 @@ class Executor:
         self.frame += 1
         self.total_frames += 1
 
+    def params_of(self, pass_name: str) -> dict[str, Any]:
+        """The parameters a pass records with now."""
+        return self._passes[pass_name].params.model_dump()
+
     def wait_for_next_slot(self) -> int:
         """Block until the next frame's slot is free (its previous frame has finished);
         `himalaya bench frame` calls this outside its host-time measurement."""
