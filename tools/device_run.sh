@@ -26,7 +26,10 @@ fi
 export XDG_RUNTIME_DIR=/tmp/xdg-runtime XDG_CACHE_HOME=/tmp/xdg-cache
 mkdir -p -m 700 "$XDG_RUNTIME_DIR"
 python3 -m pip install -q --no-index --find-links .gl/wheels \
-    vulkan cffi pydantic ruamel.yaml pygltflib etcpak texture2ddecoder openexr 2>&1 | tail -2
+    vulkan cffi pydantic ruamel.yaml pygltflib etcpak texture2ddecoder openexr flip-evaluator \
+    2>&1 | tail -2
+# test assets travel in .gl/assets (../shared does not)
+[ -d .gl/assets ] && export HIMALAYA_ASSETS=$PWD/.gl/assets
 python3 -m pip install -q --no-index --no-build-isolation --no-deps -e . 2>&1 | tail -2
 nvidia-smi --query-gpu=name,driver_version --format=csv,noheader || true
 if [ $# -eq 0 ]; then
