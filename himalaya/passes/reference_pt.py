@@ -30,6 +30,9 @@ class ReferencePathTracer(Pass):
                              ge=1, le=64)
         clamp: float = knob(0.0, "largest radiance of one sample; 0 keeps the estimate "
                             "unbiased (the default)", unit="W/(sr·m²)", ge=0.0)
+        target_samples: int = knob(0, "samples per pixel after which accumulation stops "
+                                   "(the image then stays as it is); 0: never stops",
+                                   ge=0, le=1 << 24)
 
     @classmethod
     def declare(cls, params: PassParams, settings: Mapping[str, Any]) -> Sequence[Slot]:
@@ -52,6 +55,6 @@ class ReferencePathTracer(Pass):
         assert isinstance(p, ReferencePathTracer.Params)
         rec.bind(self.pipeline)
         rec.push_constants(self.pipeline, struct.pack("<IIfI", p.max_bounces, p.rr_start,
-                                                      p.clamp, 0))
+                                                      p.clamp, p.target_samples))
         w, h = rec.extent("radiance")
         rec.trace(self.pipeline, w, h)

@@ -179,3 +179,18 @@ def test_alpha_masked_geometry_casts_correct_shadows(vk_ctx):
     floor = (slice(22, 32), slice(8, 40))
     assert abs(cut[floor].mean() - bare[floor].mean()) < 0.05 * bare[floor].mean()
     assert kept[floor].mean() < 0.5 * bare[floor].mean()
+
+
+def test_accumulation_stops_at_the_target_sample_count(vk_ctx):
+    from himalaya.app.renderer import Renderer
+
+    with Renderer(_lamp_scene(), PT, ctx=vk_ctx, size=(16, 16), env=None, env_size=16,
+                  overrides={"trace": {"target_samples": 3}}) as r:
+        r.render_hdr(3)
+        at_target = r.executor.readback("radiance")
+        after = r.render_hdr(4)
+        assert (at_target[..., 3] == 3).all()
+        np.testing.assert_array_equal(after, at_target)
+        r.set("trace", max_bounces=2)  # a change restarts the accumulation
+        restarted = r.render_hdr(1)
+        assert (restarted[..., 3] == 1).all()
