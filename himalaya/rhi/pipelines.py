@@ -86,6 +86,19 @@ def _vk_format(name: str) -> int:
     return value
 
 
+def create_shader_module(device: Any, spirv: bytes) -> Any:
+    ffi = vk.ffi
+    code = ffi.new("uint32_t[]", len(spirv) // 4)
+    ffi.memmove(code, spirv, len(spirv))
+    info = ffi.new("VkShaderModuleCreateInfo*")
+    info.sType = vk.VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO
+    info.codeSize = len(spirv)
+    info.pCode = code
+    out = ffi.new("VkShaderModule*")
+    vk.check(vk.lib.vkCreateShaderModule(device, info, ffi.NULL, out), "vkCreateShaderModule")
+    return out[0]
+
+
 @dataclass(frozen=True)
 class VertexBinding:
     binding: int
@@ -291,18 +304,7 @@ class PipelineCache:
                 pipeline.stale = True
 
     def _module(self, spirv: bytes) -> Any:
-        ffi = vk.ffi
-        code = ffi.new("uint32_t[]", len(spirv) // 4)
-        ffi.memmove(code, spirv, len(spirv))
-        info = ffi.new("VkShaderModuleCreateInfo*")
-        info.sType = vk.VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO
-        info.codeSize = len(spirv)
-        info.pCode = code
-        out = ffi.new("VkShaderModule*")
-        vk.check(
-            vk.lib.vkCreateShaderModule(self.device, info, ffi.NULL, out), "vkCreateShaderModule"
-        )
-        return out[0]
+        return create_shader_module(self.device, spirv)
 
     def _stage_info(self, target: Any, stage: str, module: Any) -> None:
         target.sType = vk.VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO

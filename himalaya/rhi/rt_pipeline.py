@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 from himalaya.rhi import vk
-from himalaya.rhi.pipelines import Pipeline
+from himalaya.rhi.pipelines import Pipeline, create_shader_module
 from himalaya.rhi.sbt import SbtLayout, ShaderBindingTable, query_sbt_limits
 
 if TYPE_CHECKING:
@@ -90,19 +90,6 @@ class RayTracingPipeline(Pipeline):
         self.trace_rays(cmd, raygen, miss, hit, callable_, width, height, depth)
 
 
-def _shader_module(device: Any, spirv: bytes) -> Any:
-    ffi = vk.ffi
-    code = ffi.new("uint32_t[]", len(spirv) // 4)
-    ffi.memmove(code, spirv, len(spirv))
-    info = ffi.new("VkShaderModuleCreateInfo*")
-    info.sType = vk.VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO
-    info.codeSize = len(spirv)
-    info.pCode = code
-    out = ffi.new("VkShaderModule*")
-    vk.check(vk.lib.vkCreateShaderModule(device, info, ffi.NULL, out), "vkCreateShaderModule")
-    return out[0]
-
-
 def _stage_bit(path: str) -> int:
     for suffix, bit in _STAGE_BITS.items():
         if path.endswith(suffix):
@@ -152,7 +139,7 @@ class _Builder:
         ffi = vk.ffi
         d = self.desc
         spirv = [self.shaders.compile(p, d.defines) for p in self.paths]
-        modules = [_shader_module(self.device, s) for s in spirv]
+        modules = [create_shader_module(self.device, s) for s in spirv]
         try:
             stages = ffi.new("VkPipelineShaderStageCreateInfo[]", len(modules))
             for i, (module, bit) in enumerate(zip(modules, self.bits, strict=True)):
