@@ -84,14 +84,17 @@ class Renderer:
             settings = {**(settings or {}), "scene_draws": self.gpu_scene.draw_count}
             options = CompileOptions(viewport=size, features=frozenset(features),
                                      overrides=overrides or {}, settings=settings)
-            from himalaya.graph.compiler import compile_plan
+            from himalaya.graph.compiler import PlanCache
+            from himalaya.graph.schema import load_pipeline
 
-            if any(p.kind == "ray_tracing" for p in compile_plan(pipeline, options).passes):
+            # one compile serves the question below and the executor
+            doc, cache = load_pipeline(pipeline), PlanCache()
+            if any(p.kind == "ray_tracing" for p in cache.get(doc, options).passes):
                 from himalaya.scene.gpu.pt_scene import PtScene
 
                 self.pt_scene = PtScene(self.ctx, self.gpu_scene, self._equirect)
-            self.executor = Executor(self.ctx, pipeline, options, scene=self.gpu_scene,
-                                     camera=self._camera(camera))
+            self.executor = Executor(self.ctx, doc, options, scene=self.gpu_scene,
+                                     camera=self._camera(camera), cache=cache)
         except BaseException:
             self._destroy_scene()
             self._stack.close()
