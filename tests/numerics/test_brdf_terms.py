@@ -148,7 +148,11 @@ def test_v_smith_is_symmetric_and_finite_outside_the_domain(run):
     nov, nol, alpha = (case.arg("a")[:, k] for k in range(3))
     got = case.result()[:, 0]
     table = {(a, b, c): g for a, b, c, g in zip(nov, nol, alpha, got, strict=True)}
-    assert all(table[(b, a, c)] == g for (a, b, c), g in table.items())
+    # symmetric up to rounding: a compiler may contract the two products into FMAs in
+    # different orders (NVIDIA's does), lavapipe's result is bit-symmetric
+    for (a, b, c), g in table.items():
+        mirror = table[(b, a, c)]
+        assert abs(mirror - g) <= 4 * F32_EPS * max(abs(g), abs(mirror)), (a, b, c, g, mirror)
     assert np.all(run["v_outside"].result()[:, 0] >= 0)
 
 

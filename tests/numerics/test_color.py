@@ -128,7 +128,11 @@ def test_aces_is_monotonic(run):
 def test_sanitize(run):
     case = run["sanitize"]
     got = case.result("x", 3)
-    np.testing.assert_array_equal(got, ref.sanitize(case.arg("a", 3)).astype(np.float32))
+    want = ref.sanitize(case.arg("a", 3)).astype(np.float32)
+    # Vulkan lets a device flush denormals to zero (NVIDIA does): exact otherwise
+    tiny = np.abs(want) < np.finfo(np.float32).tiny
+    want[tiny & (got == 0)] = 0.0
+    np.testing.assert_array_equal(got, want)
     assert np.all((got >= 0) & (got <= HALF_MAX))
 
 
