@@ -139,6 +139,20 @@ def _staging_bytes(
     return buf.vk, 0, temp
 
 
+
+def _upload_barriers(
+    image: Any, final_layout: str, sub: dict[str, int]
+) -> tuple[BarrierBatch, BarrierBatch]:
+    """Into TRANSFER_DST_OPTIMAL (contents discarded) before a copy, and out to
+    ``final_layout`` after it, for the subresources ``sub`` names."""
+    before = BarrierBatch(images=[ImageBarrier(
+        image.vk, image.aspect, _ANY_STAGE, "MEMORY_WRITE", "COPY", "TRANSFER_WRITE",
+        "UNDEFINED", "TRANSFER_DST_OPTIMAL", **sub)])
+    after = BarrierBatch(images=[ImageBarrier(
+        image.vk, image.aspect, "COPY", "TRANSFER_WRITE", _ANY_STAGE, _ANY_READ_WRITE,
+        "TRANSFER_DST_OPTIMAL", final_layout, **sub)])
+    return before, after
+
 def upload_image(
     ctx: Context,
     handle: ImageHandle | Image,
@@ -172,36 +186,7 @@ def upload_image(
     buffer, offset, temp = _staging_bytes(ctx, data, image.name)
     try:
         sub = {"base_mip": mip, "mip_count": 1, "base_layer": layer, "layer_count": layers}
-        before = BarrierBatch(
-            images=[
-                ImageBarrier(
-                    image.vk,
-                    image.aspect,
-                    _ANY_STAGE,
-                    "MEMORY_WRITE",
-                    "COPY",
-                    "TRANSFER_WRITE",
-                    "UNDEFINED",
-                    "TRANSFER_DST_OPTIMAL",
-                    **sub,
-                )
-            ]
-        )
-        after = BarrierBatch(
-            images=[
-                ImageBarrier(
-                    image.vk,
-                    image.aspect,
-                    "COPY",
-                    "TRANSFER_WRITE",
-                    _ANY_STAGE,
-                    _ANY_READ_WRITE,
-                    "TRANSFER_DST_OPTIMAL",
-                    final_layout,
-                    **sub,
-                )
-            ]
-        )
+        before, after = _upload_barriers(image, final_layout, sub)
         region = _copy_region(image, mip, layer, layers, offset)
 
         def record(cmd: Any) -> None:
@@ -384,36 +369,7 @@ def upload_mips(
     buffer, base, temp = _staging_bytes(ctx, packed, image.name)
     try:
         sub = {"base_mip": 0, "mip_count": len(levels), "base_layer": layer, "layer_count": 1}
-        before = BarrierBatch(
-            images=[
-                ImageBarrier(
-                    image.vk,
-                    image.aspect,
-                    _ANY_STAGE,
-                    "MEMORY_WRITE",
-                    "COPY",
-                    "TRANSFER_WRITE",
-                    "UNDEFINED",
-                    "TRANSFER_DST_OPTIMAL",
-                    **sub,
-                )
-            ]
-        )
-        after = BarrierBatch(
-            images=[
-                ImageBarrier(
-                    image.vk,
-                    image.aspect,
-                    "COPY",
-                    "TRANSFER_WRITE",
-                    _ANY_STAGE,
-                    _ANY_READ_WRITE,
-                    "TRANSFER_DST_OPTIMAL",
-                    final_layout,
-                    **sub,
-                )
-            ]
-        )
+        before, after = _upload_barriers(image, final_layout, sub)
         regions = vk.ffi.new("VkBufferImageCopy[]", len(levels))
         for mip, start in enumerate(offsets):
             one = _copy_region(image, mip, layer, 1, base + start)
