@@ -55,6 +55,14 @@ class MemoryBarrier:
     dst_access: Flags
 
 
+def _set_masks(s: Any, b: ImageBarrier | BufferBarrier | MemoryBarrier) -> None:
+    """The stage and access masks every kind of synchronization2 barrier shares."""
+    s.srcStageMask = vk.stage2(b.src_stage)
+    s.srcAccessMask = vk.access2(b.src_access)
+    s.dstStageMask = vk.stage2(b.dst_stage)
+    s.dstAccessMask = vk.access2(b.dst_access)
+
+
 class BarrierBatch:
     """One ``VkDependencyInfo`` over prepared barrier arrays; ``record`` builds nothing."""
 
@@ -73,10 +81,7 @@ class BarrierBatch:
         for i, b in enumerate(images):
             s = self.images[i]
             s.sType = vk.VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER_2
-            s.srcStageMask = vk.stage2(b.src_stage)
-            s.srcAccessMask = vk.access2(b.src_access)
-            s.dstStageMask = vk.stage2(b.dst_stage)
-            s.dstAccessMask = vk.access2(b.dst_access)
+            _set_masks(s, b)
             s.oldLayout = vk.layout(b.old_layout)
             s.newLayout = vk.layout(b.new_layout)
             s.srcQueueFamilyIndex = b.src_queue
@@ -91,10 +96,7 @@ class BarrierBatch:
         for i, b in enumerate(buffers):
             s = self.buffers[i]
             s.sType = vk.VK_STRUCTURE_TYPE_BUFFER_MEMORY_BARRIER_2
-            s.srcStageMask = vk.stage2(b.src_stage)
-            s.srcAccessMask = vk.access2(b.src_access)
-            s.dstStageMask = vk.stage2(b.dst_stage)
-            s.dstAccessMask = vk.access2(b.dst_access)
+            _set_masks(s, b)
             s.srcQueueFamilyIndex = b.src_queue
             s.dstQueueFamilyIndex = b.dst_queue
             s.buffer = b.buffer
@@ -103,10 +105,7 @@ class BarrierBatch:
         for i, b in enumerate(memory):
             s = self.memory[i]
             s.sType = vk.VK_STRUCTURE_TYPE_MEMORY_BARRIER_2
-            s.srcStageMask = vk.stage2(b.src_stage)
-            s.srcAccessMask = vk.access2(b.src_access)
-            s.dstStageMask = vk.stage2(b.dst_stage)
-            s.dstAccessMask = vk.access2(b.dst_access)
+            _set_masks(s, b)
         d = self.dependency
         d.imageMemoryBarrierCount = len(images)
         d.pImageMemoryBarriers = self.images if images else ffi.NULL
