@@ -7,6 +7,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import math
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -15,6 +16,7 @@ import numpy as np
 
 from himalaya.app.errors import UsageError
 from himalaya.app.exposure import exposure_scale
+from himalaya.graph.schema import PipelineDoc
 from himalaya.graph.state import CompileOptions
 from himalaya.scene.scene_data import Light, SceneData
 
@@ -58,9 +60,13 @@ class Renderer:
         settings: dict[str, Any] | None = None,
         ctx: Any = None,
         env_size: int = 256,
+        present: bool = False,
+        compose: Callable[[PipelineDoc], PipelineDoc] | None = None,
     ) -> None:
+        """``present``: the pipeline's first output is a swapchain image (the viewer);
+        ``compose``: turns each loaded pipeline file into the document compiled (the
+        viewer appends its overlay and image picker)."""
         from himalaya.app.headless import open_context
-        from himalaya.graph.executor import Executor
         from himalaya.scene.gpu.gpu_scene import GpuScene
         from himalaya.scene.gpu.textures import SceneTextures
 
@@ -82,19 +88,16 @@ class Renderer:
             if self.ctx.caps.ray_tracing:
                 features.add("ray_tracing")
             settings = {**(settings or {}), "scene_draws": self.gpu_scene.draw_count}
-            options = CompileOptions(viewport=size, features=frozenset(features),
-                                     overrides=overrides or {}, settings=settings)
+            self._options = CompileOptions(viewport=size, features=frozenset(features),
+                                           overrides=overrides or {}, settings=settings,
+                                           present=present)
             from himalaya.graph.compiler import PlanCache
-            from himalaya.graph.schema import load_pipeline
 
-            # one compile serves the question below and the executor
-            doc, cache = load_pipeline(pipeline), PlanCache()
-            if any(p.kind == "ray_tracing" for p in cache.get(doc, options).passes):
-                from himalaya.scene.gpu.pt_scene import PtScene
-
-                self.pt_scene = PtScene(self.ctx, self.gpu_scene, self._equirect)
-            self.executor = Executor(self.ctx, doc, options, scene=self.gpu_scene,
-                                     camera=self._camera(camera), cache=cache)
+            self._cache = PlanCache()
+            self._compose = compose
+            self.executor = None  # type: ignore[assignment]
+            self.pipeline_file = Path(pipeline)
+            self.executor = self._make_executor(pipeline, self._camera(camera))
         except BaseException:
             self._destroy_scene()
             self._stack.close()
@@ -102,6 +105,22 @@ class Renderer:
         self._write_static_frame_data()
 
     # -- public API ------------------------------------------------------------------------
+
+    def set_pipeline(self, pipeline: str | Path, *, keep_params: bool = False) -> None:
+        """Switch to (or reload) a pipeline file. A file that does not load or compile
+        raises GraphError and leaves the current pipeline running. ``keep_params``: keep
+        the parameter changes made since (a reload of the same file)."""
+        overrides = self.executor.options.overrides if keep_params else {}
+        self._options = replace(self._options, viewport=self.size, overrides=overrides)
+        executor = self._make_executor(pipeline, self.executor.camera)
+        old, self.executor = self.executor, executor
+        old.destroy()
+        self.pipeline_file = Path(pipeline)
+        self._write_static_frame_data()
+
+    def recompose(self) -> None:
+        """Compile the current pipeline again through ``compose`` (its result changed)."""
+        self.set_pipeline(self.pipeline_file, keep_params=True)
 
     @property
     def plan(self) -> Any:
@@ -137,19 +156,28 @@ class Renderer:
     def denoised(self, hdr: bool) -> np.ndarray:
         """The path tracer's radiance denoised by OIDN with its albedo and normal AOVs:
         linear (h, w, 3) float32 when ``hdr``, else the display image."""
-        from himalaya.app.pt_output import display
         from himalaya.scene.denoise import denoise
 
+        color, albedo, normal = self.path_tracing_aovs()
+        clean = denoise(color[..., :3], albedo=albedo[..., :3], normal=normal[..., :3])
+        return clean if hdr else self.to_display(clean)
+
+    def path_tracing_aovs(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The path tracer's accumulated radiance, first-hit albedo and normal (h, w, 4)."""
         pt = self.path_tracer()
         if pt is None:
-            raise UsageError(f"--denoise needs a path-tracing pipeline; {self.plan.file} has none")
+            raise UsageError(f"denoising needs a path-tracing pipeline; {self.plan.file} "
+                             "has none")
         ex = self.executor
-        color = ex.readback(self._slot_resource(pt, "radiance"))
-        albedo = ex.readback(self._slot_resource(pt, "albedo"))
-        normal = ex.readback(self._slot_resource(pt, "normal"))
-        clean = denoise(color[..., :3], albedo=albedo[..., :3], normal=normal[..., :3])
-        if hdr:
-            return clean
+        return tuple(ex.readback(self._slot_resource(pt, slot))  # type: ignore[return-value]
+                     for slot in ("radiance", "albedo", "normal"))
+
+    def to_display(self, radiance: np.ndarray) -> np.ndarray:
+        """Linear radiance as the pipeline's tonemap pass would show it (RGBA8), on the
+        CPU: for images made outside the graph, such as a denoised one."""
+        from himalaya.app.pt_output import display
+
+        ex = self.executor
         tonemap = next((p for p in self.plan.passes if p.type == "tonemap"), None)
         scale = float(ex.frame_data["exposure"])
         operator = "aces"
@@ -157,7 +185,7 @@ class Renderer:
             params = ex.params_of(tonemap.name)
             scale = 2.0 ** params["exposure"] * (scale if params["metered"] else 1.0)
             operator = params["operator"]
-        return display(clean, scale, operator)
+        return display(radiance, scale, operator)
 
     @staticmethod
     def _slot_resource(planned: Any, slot: str) -> str:
@@ -184,9 +212,13 @@ class Renderer:
     def set(self, pass_name: str, **values: Any) -> None:
         self.executor.set_params(pass_name, **values)
 
-    def resize(self, size: tuple[int, int]) -> None:
+    def resize(self, size: tuple[int, int], *, reframe: bool = True) -> None:
+        """A new viewport size; ``reframe``: a new starting camera for its aspect (the
+        viewer keeps its own camera instead)."""
         self.size = size
-        self.executor.set_view(self._camera(None))
+        self._options = replace(self._options, viewport=size)
+        if reframe:
+            self.executor.set_view(self._camera(None))
         self.executor.resize(size)
 
     def timings_ms(self) -> dict[str, float]:
@@ -206,6 +238,22 @@ class Renderer:
         self.close()
 
     # -- internals ---------------------------------------------------------------------------
+
+    def _make_executor(self, pipeline: str | Path, camera: Any) -> Any:
+        from himalaya.graph.executor import Executor
+        from himalaya.graph.schema import load_pipeline
+
+        doc = load_pipeline(pipeline)
+        if self._compose is not None:
+            doc = self._compose(doc)
+        # one compile serves the question below and the executor
+        plan = self._cache.get(doc, self._options)
+        if self.pt_scene is None and any(p.kind == "ray_tracing" for p in plan.passes):
+            from himalaya.scene.gpu.pt_scene import PtScene
+
+            self.pt_scene = PtScene(self.ctx, self.gpu_scene, self._equirect)
+        return Executor(self.ctx, doc, self._options, scene=self.gpu_scene, camera=camera,
+                        cache=self._cache)
 
     def _camera(self, index: int | None) -> Any:
         from himalaya.scene.camera import framing_view, scene_view

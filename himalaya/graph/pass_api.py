@@ -62,6 +62,9 @@ class Pass:
     side_effects: ClassVar[bool] = False
     # A graphics pass that opens its own rendering scopes (e.g. one per shadow cascade).
     manual_rendering: ClassVar[bool] = False
+    # A pass whose commands change every frame (a UI overlay): the executor records it
+    # anew each frame, in a command buffer of its own, and replays everything else.
+    records_every_frame: ClassVar[bool] = False
     Params: ClassVar[type[PassParams]] = PassParams
 
     def __init__(self, name: str, params: PassParams, settings: Mapping[str, Any]) -> None:

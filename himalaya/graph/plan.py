@@ -109,6 +109,8 @@ class Segment:
     levels: tuple[int, ...]
     passes: tuple[str, ...]
     waits: tuple[Wait, ...] = ()
+    # recorded anew every frame (it holds a pass with ``records_every_frame``)
+    dynamic: bool = False
 
 
 @dataclass(frozen=True)

@@ -19,7 +19,7 @@ import numpy as np
 from himalaya.graph.compiler import PlanCache
 from himalaya.graph.errors import GraphError
 from himalaya.graph.executor.pass_context import Recording, Setup
-from himalaya.graph.executor.physical import PhysicalResources
+from himalaya.graph.executor.physical import PhysicalResource, PhysicalResources
 from himalaya.graph.executor.prepared import (
     PreparedPass,
     attachment_formats,
@@ -27,6 +27,7 @@ from himalaya.graph.executor.prepared import (
     prepare_pass,
     push_kinds,
 )
+from himalaya.graph.executor.present import Capture, PresentSync, PresentTarget
 from himalaya.graph.executor.submit import FrameSubmitter
 from himalaya.graph.frame_data import GLOBAL_UBO, default_frame_data
 from himalaya.graph.pass_api import Pass
@@ -109,9 +110,17 @@ class Executor:
         self._submitter: FrameSubmitter | None = None
         self._timestamps: list[TimestampPool] = []
         self._last_ms: dict[str, float] = {}
+        self._dynamic_cache: dict[tuple[int, Any], tuple[dict[str, PreparedPass], dict]] = {}
+        self._capture: Capture | None = None
+        self._capture_frame = -1
+        self._captured: np.ndarray | None = None
         self.timing_interval = max(1, timing_interval)
         self._start = time.perf_counter()
-        self._build()
+        try:
+            self._build()
+        except BaseException:
+            self.destroy()  # whatever the failed build had created
+            raise
 
     # -- public API -----------------------------------------------------------------------
 
@@ -123,11 +132,19 @@ class Executor:
         for _ in range(frames):
             self.render_frame()
 
-    def render_frame(self) -> None:
+    def render_frame(self, target: PresentTarget | None = None) -> None:
+        """Render one frame; ``target``: the swapchain image of a plan compiled with
+        ``present`` (its first output is then that image)."""
         assert self._submitter is not None
+        if bool(self._imported) != (target is not None):
+            raise ValueError(f"plan {self._plan.pipeline}: a PresentTarget goes with, and "
+                             "only with, a plan compiled to present")
         # Temporal parity restarts at every rebuild (see PhysicalResources._prime), so the
         # slot counts frames since the rebuild.
         slot = self.wait_for_next_slot()
+        if self._capture is not None and self._capture_frame == self.frame - FRAMES_IN_FLIGHT:
+            self._captured = self._capture.result()
+            self._capture = None
         self._collect_timings(slot)
         now = time.perf_counter() - self._start
         fd = self.frame_data
@@ -143,13 +160,41 @@ class Executor:
         for instance in self._passes.values():
             instance.frame_update(update)
         self._ubo_views[slot][0] = fd
-        self._submitter.submit(slot)
+        sync = None
+        if self._dynamic_segments:
+            self._record_dynamic(slot, target)
+        if target is not None:
+            sync = PresentSync(target.acquired, target.rendered, self._acquire_segment,
+                               self._present_segment)
+        self._submitter.submit(slot, sync)
         self.frame += 1
         self.total_frames += 1
+
+    def pass_params(self, pass_name: str) -> Any:
+        """The pass's parameter model instance (a PassParams) it records with now."""
+        return self._passes[pass_name].params
 
     def params_of(self, pass_name: str) -> dict[str, Any]:
         """The parameters a pass records with now."""
         return self._passes[pass_name].params.model_dump()
+
+    def captured(self) -> np.ndarray | None:
+        """The last frame rendered with ``PresentTarget(capture=True)``, as RGBA uint8;
+        waits for it. None when no capture was asked for."""
+        if self._capture is not None:
+            self.wait_idle()
+            self._captured = self._capture.result()
+            self._capture = None
+        image, self._captured = self._captured, None
+        return image
+
+    def forget_imports(self) -> None:
+        """Drop what was prepared for imported images (the swapchain was recreated)."""
+        self.wait_idle()
+        for prepared, _ in self._dynamic_cache.values():
+            for p in prepared.values():
+                p.writer.destroy()
+        self._dynamic_cache = {}
 
     def wait_for_next_slot(self) -> int:
         """Block until the next frame's slot is free (its previous frame has finished);
@@ -172,6 +217,18 @@ class Executor:
         if camera is not self.camera:
             self.reset_history()
         self.camera = camera
+
+    @property
+    def history_frames(self) -> int:
+        """Frames rendered since histories (path-tracing accumulation) last restarted."""
+        return self.frame - self._history_base
+
+    def rerecord(self) -> None:
+        """Record the replayed command buffers again (pipelines were rebuilt in place,
+        e.g. after a shader reload)."""
+        self.wait_idle()
+        self._record()
+        self.reset_history()
 
     def reset_history(self) -> None:
         """From the next frame on, history reads see no valid history (history_frames 0).
@@ -196,8 +253,9 @@ class Executor:
     def resize(self, viewport: tuple[int, int]) -> None:
         if viewport == self.options.viewport:
             return
+        old = self.options
         self.options = replace(self.options, viewport=viewport)
-        self._rebuild()
+        self._rebuild(restore=old)
 
     def set_params(self, pass_name: str, **values: Any) -> None:
         """Change a pass's parameters; structural ones recompile the graph."""
@@ -209,9 +267,10 @@ class Executor:
             {**self.doc.spec.passes[pass_name].params, **merged})
         overrides = {**self.options.overrides, pass_name: merged}
         structural = set(values) & set(node.cls.Params.structural_fields())
+        old = self.options
         self.options = replace(self.options, overrides=overrides)
         if structural:
-            self._rebuild()
+            self._rebuild(restore=old)
         else:
             self.wait_idle()
             instance = self._passes[pass_name]
@@ -255,9 +314,20 @@ class Executor:
 
     # -- building ---------------------------------------------------------------------------
 
-    def _rebuild(self) -> None:
+    def _rebuild(self, restore: CompileOptions | None = None) -> None:
+        """Build again for the current options; when that fails (a shader of a new
+        variant does not compile), build the ``restore`` options again and re-raise, so
+        the executor keeps rendering what it rendered before."""
         self._teardown()
-        self._build()
+        try:
+            self._build()
+        except BaseException:
+            self._teardown()
+            if restore is None:
+                raise
+            self.options = restore
+            self._build()
+            raise
 
     def _build(self) -> None:
         ctx = self.ctx
@@ -266,6 +336,11 @@ class Executor:
         nodes = self._state.node_map
         self._check_device_limits(plan)
         self._phys = PhysicalResources(ctx, plan)
+        self._imported = [r.name for r in plan.resources if r.kind == "imported"]
+        self._dynamic_segments = [s for s in plan.segments if s.dynamic]
+        dynamic = {p for seg in self._dynamic_segments for p in seg.passes}
+        self._dynamic_levels = {lv for seg in self._dynamic_segments for lv in seg.levels}
+        self._present_segment = self._check_imports(plan, dynamic)
         default = ctx.resources.image(ctx.descriptors.bindless.defaults[BLACK])
         self._prepared = [{} for _ in range(FRAMES_IN_FLIGHT)]
         passes: dict[str, Pass] = {}
@@ -280,6 +355,8 @@ class Executor:
             instance = node.cls(node.name, params, self._state.settings)
             self._setup(instance, planned, slots)
             passes[planned.name] = instance
+            if planned.name in dynamic:
+                continue  # prepared per frame slot and imported image (_record_dynamic)
             for parity in range(FRAMES_IN_FLIGHT):
                 self._prepared[parity][planned.name] = prepare_pass(
                     ctx, planned, slots, self._phys, parity, default,
@@ -288,11 +365,7 @@ class Executor:
         self._passes = passes
         self._batches = {}
         for parity in range(FRAMES_IN_FLIGHT):
-            groups: dict[tuple[int, str, str], list] = {}
-            for b in plan.barriers:
-                where = "after" if b.kind == "release" else "before"
-                groups.setdefault((b.level, b.queue, where), []).append(b)
-            for key, items in groups.items():
+            for key, items in self._barrier_groups(dynamic=False).items():
                 self._batches[(*key, parity)] = barrier_batch(ctx, items, self._phys, parity)
         self._timestamps = [TimestampPool(ctx, 2 * max(1, len(plan.passes)))
                             for _ in range(FRAMES_IN_FLIGHT)]
@@ -303,6 +376,42 @@ class Executor:
         self.rebuilds += 1
         log.info("built plan %s: %d passes, %d barriers, %d resources", plan.pipeline,
                  len(plan.passes), len(plan.barriers), len(plan.resources))
+
+    def _barrier_groups(self, *, dynamic: bool) -> dict[tuple[int, str, str], list]:
+        """The plan's barriers by (level, queue, before/after), for the levels recorded
+        once (``dynamic`` False) or every frame (True; the final level -1 goes with the
+        segment that presents)."""
+        groups: dict[tuple[int, str, str], list] = {}
+        for b in self._plan.barriers:
+            level_dynamic = (b.level in self._dynamic_levels if b.level >= 0
+                             else self._present_segment >= 0)
+            if level_dynamic != dynamic:
+                continue
+            where = "after" if b.kind == "release" else "before"
+            groups.setdefault((b.level, b.queue, where), []).append(b)
+        return groups
+
+    def _check_imports(self, plan: Plan, dynamic: set[str]) -> int:
+        """An imported image (the swapchain's) changes every frame, so only passes that
+        record every frame may touch it. Its final barrier (to PRESENT_SRC) and the
+        "rendered" semaphore go with the segment of its last use. Returns that segment's
+        index, or -1 when nothing is imported."""
+        if not self._imported:
+            return -1
+        users = set()
+        for p in plan.passes:
+            for s in p.slots:
+                if s.resource in self._imported:
+                    if p.name not in dynamic:
+                        raise GraphError(
+                            f"pass '{p.name}' uses the imported image '{s.resource}', but "
+                            "its type does not record every frame (records_every_frame); "
+                            "end the presented pipeline with such a pass (e.g. "
+                            "imgui_overlay)", file=self.doc.file)
+                    users.add(p.name)
+        using = [seg.index for seg in plan.segments if users & set(seg.passes)]
+        self._acquire_segment = min(using)
+        return max(using)
 
     def _check_device_limits(self, plan: Plan) -> None:
         supported = self.ctx.caps.msaa_sample_counts
@@ -320,35 +429,86 @@ class Executor:
                              wired=wired, scene=self.scene, settings=self._state.settings))
 
     def _record(self) -> None:
+        """Record every segment that is replayed (dynamic ones are recorded per frame)."""
+        assert self._submitter is not None
+        for slot in range(FRAMES_IN_FLIGHT):
+            for seg in self._plan.segments:
+                if not seg.dynamic:
+                    self._record_segment(seg, slot, self._prepared[slot], self._batches)
+
+    def _record_segment(self, seg: Any, slot: int, prepared: dict[str, PreparedPass],
+                        batches: dict, capture: Capture | None = None) -> None:
         assert self._submitter is not None
         plan = self._plan
         order = {p.name: p.order for p in plan.passes}
-        last_graphics = max(
-            (s.index for s in plan.segments if s.queue == "graphics"), default=-1)
-        for slot in range(FRAMES_IN_FLIGHT):
-            for seg in plan.segments:
-                cmd = self._submitter.begin(seg.index, slot)
-                ts = self._timestamps[slot]
-                for p in seg.passes:
-                    ts.reset(cmd, 2 * order[p], 2)
-                for level in seg.levels:
-                    self._batch(cmd, level, seg.queue, "before", slot)
-                    for name in plan.levels[level]:
-                        if self._submitter.queue_of(name) == seg.queue:
-                            self._record_pass(cmd, name, slot, ts, order[name])
-                    self._batch(cmd, level, seg.queue, "after", slot)
-                if seg.index == last_graphics:
-                    self._batch(cmd, -1, "graphics", "before", slot)
-                self._submitter.end(seg.index, slot)
+        cmd = self._submitter.begin(seg.index, slot)
+        ts = self._timestamps[slot]
+        for p in seg.passes:
+            ts.reset(cmd, 2 * order[p], 2)
+        for level in seg.levels:
+            self._batch(batches, cmd, level, seg.queue, "before", slot)
+            for name in plan.levels[level]:
+                if self._submitter.queue_of(name) == seg.queue:
+                    self._record_pass(cmd, prepared[name], slot, ts, order[name])
+            self._batch(batches, cmd, level, seg.queue, "after", slot)
+        if seg.index == self._present_segment:
+            if capture is not None:
+                capture.record(cmd, self._presented_layout())
+            self._batch(batches, cmd, -1, "graphics", "before", slot)
+        self._submitter.end(seg.index, slot)
 
-    def _batch(self, cmd: Any, level: int, queue: str, where: str, slot: int) -> None:
-        batch = self._batches.get((level, queue, where, slot))
+    def _presented_layout(self) -> str:
+        """The layout the presented image is in before its transition to PRESENT_SRC."""
+        name = self._imported[0]
+        b = next(b for b in self._plan.barriers if b.level == -1 and b.resource == name)
+        assert b.old_layout is not None
+        return b.old_layout
+
+    def _record_dynamic(self, slot: int, target: PresentTarget | None) -> None:
+        """Record the segments whose passes change every frame, for this frame's
+        imported image; their descriptors and barriers are kept per (slot, image)."""
+        assert self._phys is not None
+        key = (slot, target.image if target is not None else None)
+        if key not in self._dynamic_cache:
+            for name in self._imported:
+                assert target is not None
+                self._phys.by_name[name] = PhysicalResource(self._plan.resource(name),
+                                                            (target.image,))
+            nodes = self._state.node_map
+            default = self.ctx.resources.image(self.ctx.descriptors.bindless.defaults[BLACK])
+            prepared = {}
+            for seg in self._dynamic_segments:
+                for name in seg.passes:
+                    node = nodes[name]
+                    prepared[name] = prepare_pass(
+                        self.ctx, self._plan.pass_(name), {s.name: s for s in node.slots},
+                        self._phys, slot, default,
+                        self.ctx.resources.buffer(self._default_buffer),
+                        manual_rendering=node.cls.manual_rendering)
+            batches = {(*k, slot): barrier_batch(self.ctx, items, self._phys, slot)
+                       for k, items in self._barrier_groups(dynamic=True).items()}
+            self._dynamic_cache[key] = (prepared, batches)
+        prepared, batches = self._dynamic_cache[key]
+        capture = None
+        if target is not None and target.capture:
+            if self._capture is not None:
+                self._capture.result()  # an earlier, unread capture: drop it
+            capture = Capture(self.ctx, self.ctx.resources.image(target.image))
+            self._capture, self._capture_frame = capture, self.frame
+        for seg in self._dynamic_segments:
+            self._record_segment(seg, slot, prepared, batches, capture)
+
+    @staticmethod
+    def _batch(batches: dict, cmd: Any, level: int, queue: str, where: str, slot: int) -> None:
+        batch = batches.get((level, queue, where, slot))
         if batch is not None:
             batch.record(cmd)
 
-    def _record_pass(self, cmd: Any, name: str, slot: int, ts: TimestampPool, index: int) -> None:
-        prepared = self._prepared[slot][name]
+    def _record_pass(
+        self, cmd: Any, prepared: PreparedPass, slot: int, ts: TimestampPool, index: int
+    ) -> None:
         planned = prepared.planned
+        name = planned.name
         self.ctx.commands.begin_label(cmd, name, PASS_COLORS.get(planned.kind, (1, 1, 1, 1)))
         ts.write(cmd, 2 * index, "ALL_COMMANDS")
         if prepared.scope is not None:
@@ -375,6 +535,10 @@ class Executor:
 
     def _teardown(self) -> None:
         self.wait_idle()
+        if self._capture is not None:
+            self._captured = self._capture.result()
+            self._capture = None
+        self.forget_imports()
         for per_parity in self._prepared:
             for prepared in per_parity.values():
                 prepared.writer.destroy()

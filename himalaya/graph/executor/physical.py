@@ -111,6 +111,8 @@ class PhysicalResources:
 
     def destroy(self) -> None:
         for phys in self.by_name.values():
+            if phys.plan.kind == "imported":
+                continue  # its owner (the swapchain) destroys it
             for h in phys.handles:
                 self.ctx.resources.destroy(h)
         self.by_name.clear()

@@ -78,27 +78,30 @@ class FrameSubmitter:
                 cmd_info = ffi.new("VkCommandBufferSubmitInfo*")
                 cmd_info.sType = vk.VK_STRUCTURE_TYPE_COMMAND_BUFFER_SUBMIT_INFO
                 cmd_info.commandBuffer = self.cmds[(seg.index, slot)]
-                wait_infos = ffi.new("VkSemaphoreSubmitInfo[]", max(1, len(waits)))
+                # one spare entry each for a presentation's binary semaphores
+                wait_infos = ffi.new("VkSemaphoreSubmitInfo[]", len(waits) + 1)
                 for i, (q, _) in enumerate(waits):
                     w = wait_infos[i]
                     w.sType = vk.VK_STRUCTURE_TYPE_SEMAPHORE_SUBMIT_INFO
                     w.semaphore = self.timelines[q].semaphore
                     w.stageMask = vk.VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT
-                signal = ffi.new("VkSemaphoreSubmitInfo*")
-                signal.sType = vk.VK_STRUCTURE_TYPE_SEMAPHORE_SUBMIT_INFO
-                signal.semaphore = self.timelines[seg.queue].semaphore
-                signal.stageMask = vk.VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT
+                signal = ffi.new("VkSemaphoreSubmitInfo[2]")
+                signal[0].sType = vk.VK_STRUCTURE_TYPE_SEMAPHORE_SUBMIT_INFO
+                signal[0].semaphore = self.timelines[seg.queue].semaphore
+                signal[0].stageMask = vk.VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT
                 info = ffi.new("VkSubmitInfo2*")
                 info.sType = vk.VK_STRUCTURE_TYPE_SUBMIT_INFO_2
                 info.commandBufferInfoCount = 1
                 info.pCommandBufferInfos = cmd_info
                 info.waitSemaphoreInfoCount = len(waits)
-                info.pWaitSemaphoreInfos = wait_infos if waits else ffi.NULL
+                info.pWaitSemaphoreInfos = wait_infos
                 info.signalSemaphoreInfoCount = 1
                 info.pSignalSemaphoreInfos = signal
                 self._submits[(seg.index, slot)] = (info, (cmd_info, wait_infos), signal, waits)
 
-    def submit(self, slot: int) -> None:
+    def submit(self, slot: int, present: Any = None) -> None:
+        """``present``: a PresentSync whose binary semaphores the frame waits for (the
+        swapchain image is acquired) and signals (rendering into it is done)."""
         values: dict[int, int] = {}
         pending = []
         for seg in self.plan.segments:
@@ -108,9 +111,25 @@ class FrameSubmitter:
                 value = values.get(target) if target >= 0 else self._last_values.get(q)
                 # nothing to wait for on the very first frame: wait on a reached value
                 wait_infos[i].value = value if value is not None else 0
+            info.waitSemaphoreInfoCount = len(waits)
+            info.signalSemaphoreInfoCount = 1
+            if present is not None:
+                if seg.index == present.wait_segment:
+                    extra = wait_infos[len(waits)]
+                    extra.sType = vk.VK_STRUCTURE_TYPE_SEMAPHORE_SUBMIT_INFO
+                    extra.semaphore = present.acquired
+                    extra.value = 0
+                    extra.stageMask = vk.VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT
+                    info.waitSemaphoreInfoCount = len(waits) + 1
+                if seg.index == present.signal_segment:
+                    signal[1].sType = vk.VK_STRUCTURE_TYPE_SEMAPHORE_SUBMIT_INFO
+                    signal[1].semaphore = present.rendered
+                    signal[1].value = 0
+                    signal[1].stageMask = vk.VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT
+                    info.signalSemaphoreInfoCount = 2
             timeline = self.timelines[seg.queue]
             value = timeline.next()
-            signal.value = value
+            signal[0].value = value
             values[seg.index] = value
             queue = self.ctx.queues[QUEUE_ROLE[seg.queue]].handle
             vk.check(vk.lib.vkQueueSubmit2(queue, 1, info, vk.ffi.NULL), "vkQueueSubmit2")

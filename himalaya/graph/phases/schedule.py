@@ -4,7 +4,8 @@ A resource name is one value per frame: the pass that creates it runs first, pas
 update it (a slot that loads and writes) follow in file order, and every pass that reads
 it runs after all of them. Readers that need different layouts of one image are ordered
 in file order, since one image cannot be in two layouts at once. A read of ``.history``
-sees last frame's value and adds no edge within the frame.
+sees last frame's value and adds no edge within the frame, except between readers of
+that history which need different layouts.
 """
 
 from __future__ import annotations
@@ -39,11 +40,12 @@ def build_dag(state: GraphState) -> nx.DiGraph:
         else:
             dag.add_edge(a, b, why=[(kind, resource)])
 
+    # a history is an image of its own this frame: only its readers' layouts order them
     per_resource: dict[str, list[tuple[Node, Use]]] = {}
     for n in active:
         for u in n.uses:
-            if not u.history:
-                per_resource.setdefault(u.resource, []).append((n, u))
+            key = f"{u.resource}.history" if u.history else u.resource
+            per_resource.setdefault(key, []).append((n, u))
     for resource, pairs in per_resource.items():
         writers = [(n, u) for n, u in pairs if u.writes]
         writers.sort(key=lambda p: (not p[1].creates, p[0].index))
@@ -80,7 +82,8 @@ def schedule(state: GraphState) -> GraphState:
         levels.append(tuple(sorted(gen, key=lambda name: dag.nodes[name]["index"])))
     nodes = state.node_map
     queues = _assign_queues(state, levels, nodes)
-    segments = _segments(dag, levels, queues)
+    dynamic = {p for p, n in nodes.items() if n.cls.records_every_frame}
+    segments = _segments(dag, levels, queues, dynamic)
     return state.with_(dag=dag, levels=tuple(levels), queues=queues, segments=segments)
 
 
@@ -108,11 +111,13 @@ def _assign_queues(
 
 
 def _segments(
-    dag: nx.DiGraph, levels: list[tuple[str, ...]], queues: dict[str, str]
+    dag: nx.DiGraph, levels: list[tuple[str, ...]], queues: dict[str, str],
+    dynamic: frozenset[str] | set[str] = frozenset(),
 ) -> tuple[Segment, ...]:
     """Split the frame into per-queue runs of levels; a run ends where one of its passes
     must wait for another queue. Waits only point to runs that start at an earlier level,
-    so the submissions cannot deadlock."""
+    so the submissions cannot deadlock. A level holding a pass that records every frame
+    is a run of its own, so that re-recording it leaves the rest of the frame replayed."""
     segments: list[dict] = []
     open_seg: dict[str, dict] = {}
     seg_of: dict[str, dict] = {}
@@ -126,10 +131,11 @@ def _segments(
                 for pred in dag.predecessors(p):
                     if queues[pred] != queue:
                         waits[seg_of[pred]["index"]] = "ALL_COMMANDS"
+            is_dynamic = any(p in dynamic for p in passes)
             seg = open_seg.get(queue)
-            if seg is None or waits:
+            if seg is None or waits or is_dynamic or seg["dynamic"]:
                 seg = {"index": len(segments), "queue": queue, "levels": [], "passes": [],
-                       "waits": waits}
+                       "waits": waits, "dynamic": is_dynamic}
                 segments.append(seg)
                 open_seg[queue] = seg
             seg["levels"].append(li)
@@ -140,6 +146,7 @@ def _segments(
         Segment(
             s["index"], s["queue"], tuple(s["levels"]), tuple(s["passes"]),
             tuple(Wait(segments[i]["queue"], i, st) for i, st in sorted(s["waits"].items())),
+            s["dynamic"],
         )
         for s in segments
     )

@@ -1,0 +1,1 @@
+"""The interactive viewer: window and swapchain, free camera, ImGui panels, live reload."""

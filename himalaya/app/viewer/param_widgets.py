@@ -1,0 +1,618 @@
+"""Parameter panels drawn from a pass's pydantic ``Params`` model, and saving them to YAML.
+
+Three layers, so that everything but the drawing is testable without a window:
+- `widgets_for`: a pure widget model (`WidgetSpec`) derived from the field types, the
+  ``ge/le/gt/lt`` constraints and the ``unit``/``structural`` extras `knob`/`structural`
+  attach;
+- `draw_params`: draws those widgets with Dear ImGui in the current window and returns
+  only the values the user changed, already validated by the model;
+- `save_params_to_yaml` / `yaml_params`: write one pass's ``params:`` back into the
+  pipeline file, touching nothing else in it, and read what the file says now.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import functools
+import math
+import os
+import tempfile
+import typing
+from collections.abc import Callable, Collection, Mapping
+from io import StringIO
+from pathlib import Path
+from typing import Any, Literal
+
+import annotated_types as at
+from pydantic import ValidationError
+from pydantic.fields import FieldInfo
+from ruamel.yaml import YAML
+from ruamel.yaml.nodes import CollectionNode, MappingNode, Node, ScalarNode
+
+from himalaya.graph.pass_api import PassParams
+from himalaya.graph.registry import REGISTRY
+from himalaya.graph.schema import load_pipeline, parse_pipeline
+
+WidgetKind = Literal[
+    "slider_float", "drag_float", "slider_int", "drag_int", "checkbox", "combo",
+    "color3", "color4", "vec2", "vec3", "vec4", "text",
+]
+
+STRUCTURAL_SUFFIX = " (recompiles)"
+# A float range wider than this many decades gets a logarithmic slider: linearly, its
+# small values would all sit in the first pixel.
+LOG_DECADES = 3.0
+_INT32 = (-(2**31), 2**31 - 1)  # ImGui's int widgets hold C ints
+_FLOAT32_MAX = 3.4028234663852886e38
+_COLOUR_WORDS = ("color", "colour")
+
+
+@dataclasses.dataclass(frozen=True)
+class WidgetSpec:
+    """How one field is edited. ``min``/``max`` are the widget's (inclusive) limits, ``None``
+    where the model sets none; exclusive bounds (gt/lt) are nudged inside."""
+
+    name: str
+    kind: WidgetKind
+    label: str
+    unit: str = ""
+    description: str = ""
+    min: float | None = None
+    max: float | None = None
+    options: tuple[Any, ...] = ()  # combo choices, in the model's order
+    structural: bool = False
+    logarithmic: bool = False
+    default: Any = None
+
+    @functools.cached_property  # drawn every frame; a spec never changes
+    def tooltip(self) -> str:
+        parts = [self.description] if self.description else []
+        if self.unit:
+            parts.append(f"unit: {self.unit}")
+        if self.min is not None or self.max is not None:
+            parts.append(f"range: {_fmt_bound(self.min)} .. {_fmt_bound(self.max)}")
+        parts.append(f"default: {self.default!r}")
+        if self.structural:
+            parts.append("changing it recompiles the graph")
+        return "\n".join(parts)
+
+
+# -- the widget model ----------------------------------------------------------------------
+
+
+@functools.cache
+def widgets_for(params_cls: type[PassParams]) -> tuple[WidgetSpec, ...]:
+    """One widget per field, in declaration order. Cached: panels are drawn every frame."""
+    structural = set(params_cls.structural_fields())
+    return tuple(
+        _spec(name, info, name in structural) for name, info in params_cls.model_fields.items()
+    )
+
+
+def _spec(name: str, info: FieldInfo, structural: bool) -> WidgetSpec:
+    extra = info.json_schema_extra if isinstance(info.json_schema_extra, dict) else {}
+    unit = str(extra.get("unit", "") or "")
+    label = name.replace("_", " ") + (STRUCTURAL_SUFFIX if structural else "")
+    base = WidgetSpec(name=name, kind="text", label=label, unit=unit,
+                      description=info.description or "", structural=structural,
+                      default=info.get_default(call_default_factory=True))
+    ann = info.annotation
+    origin = typing.get_origin(ann)
+    if ann is bool:
+        return _with(base, kind="checkbox")
+    if origin is Literal:
+        return _with(base, kind="combo", options=typing.get_args(ann))
+    if isinstance(ann, type) and issubclass(ann, enum.Enum):
+        return _with(base, kind="combo", options=tuple(ann))
+    if ann is int:
+        return _int_spec(base, info)
+    if ann is float:
+        return _float_spec(base, info)
+    if origin is tuple:
+        return _vector_spec(base, typing.get_args(ann))
+    return base  # str and anything unknown: edited as text
+
+
+def _with(spec: WidgetSpec, **changes: Any) -> WidgetSpec:
+    return dataclasses.replace(spec, **changes)
+
+
+@dataclasses.dataclass(frozen=True)
+class _Bounds:
+    lo: float | None = None
+    hi: float | None = None
+    lo_open: bool = False  # gt rather than ge
+    hi_open: bool = False  # lt rather than le
+
+
+def _bounds(info: FieldInfo) -> _Bounds:
+    b = _Bounds()
+    for m in info.metadata:
+        if isinstance(m, at.Ge):
+            b = dataclasses.replace(b, lo=float(m.ge), lo_open=False)
+        elif isinstance(m, at.Gt):
+            b = dataclasses.replace(b, lo=float(m.gt), lo_open=True)
+        elif isinstance(m, at.Le):
+            b = dataclasses.replace(b, hi=float(m.le), hi_open=False)
+        elif isinstance(m, at.Lt):
+            b = dataclasses.replace(b, hi=float(m.lt), hi_open=True)
+    return b
+
+
+def _int_spec(base: WidgetSpec, info: FieldInfo) -> WidgetSpec:
+    b = _bounds(info)
+    lo = None if b.lo is None else b.lo + b.lo_open
+    hi = None if b.hi is None else b.hi - b.hi_open
+    # A slider needs both ends, and ImGui's ints are 32-bit: anything wider is dragged.
+    if lo is None or hi is None or lo < _INT32[0] or hi > _INT32[1]:
+        return _with(base, kind="drag_int", min=lo, max=hi)
+    # Counts (samples, layers) spanning decades; an index range from -1 stays linear.
+    return _with(base, kind="slider_int", min=lo, max=hi,
+                 logarithmic=lo >= 0 and _log_scale(max(lo, 1.0), hi, base.default))
+
+
+def _float_spec(base: WidgetSpec, info: FieldInfo) -> WidgetSpec:
+    b = _bounds(info)
+    lo, hi = b.lo, b.hi
+    # Keep an exclusive bound out of the slider's reach, by a millionth of the range.
+    step = 1e-6 * ((hi - lo) if lo is not None and hi is not None else
+                   max(abs(lo or 0.0), abs(hi or 0.0), 1.0))
+    if lo is not None and b.lo_open:
+        lo += step
+    if hi is not None and b.hi_open:
+        hi -= step
+    if lo is None or hi is None:
+        return _with(base, kind="drag_float", min=lo, max=hi)
+    return _with(base, kind="slider_float", min=lo, max=hi,
+                 logarithmic=_log_scale(lo, hi, base.default))
+
+
+def _log_scale(lo: float, hi: float, default: Any) -> bool:
+    """Whether [lo, hi] spans more than LOG_DECADES decades. A range that starts at (or
+    crosses) zero is measured from the default's magnitude, the scale the knob was
+    designed around."""
+    top = max(abs(lo), abs(hi))
+    if lo > 0.0:
+        bottom = lo
+    elif hi < 0.0:
+        bottom = abs(hi)
+    else:
+        bottom = abs(float(default)) if isinstance(default, int | float) and default else 1.0
+    return top > 0.0 and math.log10(top / bottom) > LOG_DECADES
+
+
+def _vector_spec(base: WidgetSpec, args: tuple[Any, ...]) -> WidgetSpec:
+    if Ellipsis in args or not 2 <= len(args) <= 4 or any(a not in (float, int) for a in args):
+        return base
+    colourish = any(w in f"{base.name} {base.description}".lower() for w in _COLOUR_WORDS)
+    if colourish and len(args) in (3, 4):
+        return _with(base, kind=f"color{len(args)}")
+    return _with(base, kind=f"vec{len(args)}")
+
+
+# -- drawing -------------------------------------------------------------------------------
+
+
+def draw_params(pass_name: str, params: PassParams,
+                structural_names: Collection[str] = ()) -> dict[str, Any]:
+    """Draw ``params``' widgets in the current ImGui window; return {field: new value} for
+    the fields the user changed this frame, validated (an invalid value is never returned).
+    ``structural_names`` marks more fields as recompiling, on top of the model's own."""
+    from imgui_bundle import imgui
+
+    raw: dict[str, Any] = {}
+    imgui.push_id(pass_name)
+    try:
+        for spec in widgets_for(type(params)):
+            if spec.name in structural_names and not spec.structural:
+                spec = _with(spec, structural=True, label=spec.label + STRUCTURAL_SUFFIX)
+            changed, value = _DRAW[spec.kind](spec, getattr(params, spec.name))
+            imgui.set_item_tooltip(spec.tooltip)
+            if changed:
+                raw[spec.name] = from_widget(spec, value)
+    finally:
+        imgui.pop_id()
+    return validated_changes(params, raw)
+
+
+def from_widget(spec: WidgetSpec, value: Any) -> Any:
+    """Turn what an ImGui widget returned into the field's Python value."""
+    if spec.kind == "combo":
+        return spec.options[int(value)]
+    if spec.kind in ("color3", "color4", "vec2", "vec3", "vec4"):
+        n = int(spec.kind[-1])
+        items = [getattr(value, c) for c in "xyzw"[:n]] if hasattr(value, "x") else list(value)
+        return tuple(_tidy(float(v)) for v in items)
+    if spec.kind in ("slider_float", "drag_float"):
+        return _tidy(float(value))
+    if spec.kind in ("slider_int", "drag_int"):
+        return int(value)
+    if spec.kind == "checkbox":
+        return bool(value)
+    return value
+
+
+def validated_changes(params: PassParams, changes: Mapping[str, Any]) -> dict[str, Any]:
+    """The entries of ``changes`` that the model accepts and that differ from ``params``,
+    as the model stores them (coerced). Each is checked on its own, so one bad value does
+    not hide the others."""
+    cls = type(params)
+    current = params.model_dump()
+    out: dict[str, Any] = {}
+    for name, value in changes.items():
+        try:
+            # A plain dict, not model_copy(update=...): model_copy skips validation.
+            checked = cls.model_validate({**current, name: value})
+        except ValidationError:
+            continue
+        new = getattr(checked, name)
+        if new != getattr(params, name):
+            out[name] = new
+    return out
+
+
+def _tidy(x: float) -> float:
+    """ImGui edits float32: 0.1 comes back as 0.10000000149. Round to float32's precision
+    so saved YAML reads 0.1."""
+    return float(f"{x:.7g}") if math.isfinite(x) else x
+
+
+def _format(spec: WidgetSpec, base: str) -> str:
+    unit = spec.unit.replace("%", "%%")  # the format string is printf's
+    return f"{base} {unit}" if unit else base
+
+
+def _float_format(spec: WidgetSpec) -> str:
+    if spec.logarithmic or spec.min is None or spec.max is None:
+        return _format(spec, "%.4g")
+    # Enough decimals to see a hundredth of the range.
+    span = max(spec.max - spec.min, 1e-30)
+    return _format(spec, f"%.{max(3, math.ceil(-math.log10(span)) + 2)}f")
+
+
+def _slider_flags(spec: WidgetSpec) -> int:
+    from imgui_bundle import imgui
+
+    flags = imgui.SliderFlags_.always_clamp  # ctrl+click typing stays in range too
+    if spec.logarithmic:
+        flags |= imgui.SliderFlags_.logarithmic
+    return int(flags)
+
+
+def _drag_speed(spec: WidgetSpec) -> float:
+    # About a hundredth of the value's own scale per pixel.
+    d = spec.default
+    return 0.01 * max(abs(float(d)), 1.0) if isinstance(d, int | float) else 0.01
+
+
+def _draw_slider_float(spec: WidgetSpec, value: Any) -> tuple[bool, Any]:
+    from imgui_bundle import imgui
+
+    assert spec.min is not None and spec.max is not None
+    return imgui.slider_float(_id(spec), float(value), spec.min, spec.max,
+                              _float_format(spec), _slider_flags(spec))
+
+
+def _draw_drag_float(spec: WidgetSpec, value: Any) -> tuple[bool, Any]:
+    from imgui_bundle import imgui
+
+    # ImGui drags are unbounded only when min >= max; one bound needs the other at the end.
+    lo = -_FLOAT32_MAX if spec.min is None else spec.min
+    hi = _FLOAT32_MAX if spec.max is None else spec.max
+    if spec.min is None and spec.max is None:
+        lo = hi = 0.0
+    return imgui.drag_float(_id(spec), float(value), _drag_speed(spec), lo, hi,
+                            _float_format(spec), int(imgui.SliderFlags_.always_clamp))
+
+
+def _draw_slider_int(spec: WidgetSpec, value: Any) -> tuple[bool, Any]:
+    from imgui_bundle import imgui
+
+    assert spec.min is not None and spec.max is not None
+    return imgui.slider_int(_id(spec), int(value), int(spec.min), int(spec.max),
+                            _format(spec, "%d"), _slider_flags(spec))
+
+
+def _draw_drag_int(spec: WidgetSpec, value: Any) -> tuple[bool, Any]:
+    from imgui_bundle import imgui
+
+    if not _INT32[0] <= int(value) <= _INT32[1]:
+        return _draw_text(spec, value)  # beyond a C int: typed instead
+    lo = _INT32[0] if spec.min is None else int(max(spec.min, _INT32[0]))
+    hi = _INT32[1] if spec.max is None else int(min(spec.max, _INT32[1]))
+    return imgui.drag_int(_id(spec), int(value), max(_drag_speed(spec), 0.2), lo, hi,
+                          _format(spec, "%d"), int(imgui.SliderFlags_.always_clamp))
+
+
+def _draw_checkbox(spec: WidgetSpec, value: Any) -> tuple[bool, Any]:
+    from imgui_bundle import imgui
+
+    return imgui.checkbox(_id(spec), bool(value))
+
+
+def _draw_combo(spec: WidgetSpec, value: Any) -> tuple[bool, Any]:
+    from imgui_bundle import imgui
+
+    names = [str(o.value if isinstance(o, enum.Enum) else o) for o in spec.options]
+    current = spec.options.index(value) if value in spec.options else 0
+    return imgui.combo(_id(spec), current, names)
+
+
+def _draw_color(spec: WidgetSpec, value: Any) -> tuple[bool, Any]:
+    from imgui_bundle import imgui
+
+    # Linear radiance, not sRGB bytes: float display and values above 1.
+    flags = int(imgui.ColorEditFlags_.float | imgui.ColorEditFlags_.hdr)
+    if spec.kind == "color3":
+        return imgui.color_edit3(_id(spec), [float(v) for v in value], flags)
+    return imgui.color_edit4(_id(spec), imgui.ImVec4(*(float(v) for v in value)), flags)
+
+
+def _draw_vector(spec: WidgetSpec, value: Any) -> tuple[bool, Any]:
+    from imgui_bundle import imgui
+
+    floats = [float(v) for v in value]
+    if spec.kind == "vec2":
+        return imgui.input_float2(_id(spec), imgui.ImVec2(*floats))
+    if spec.kind == "vec3":
+        return imgui.input_float3(_id(spec), floats)
+    return imgui.input_float4(_id(spec), imgui.ImVec4(*floats))
+
+
+def _draw_text(spec: WidgetSpec, value: Any) -> tuple[bool, Any]:
+    from imgui_bundle import imgui
+
+    if isinstance(value, str):
+        return imgui.input_text(_id(spec), value, int(imgui.InputTextFlags_.enter_returns_true))
+    # A type without a widget: typed as YAML, checked by the model.
+    changed, text = imgui.input_text(_id(spec), _flow_yaml(_plain(value)),
+                                     int(imgui.InputTextFlags_.enter_returns_true))
+    if not changed:
+        return False, value
+    try:
+        return True, YAML(typ="safe").load(text)
+    except Exception:  # half-typed YAML: nothing to apply yet
+        return False, value
+
+
+def _id(spec: WidgetSpec) -> str:
+    return f"{spec.label}##{spec.name}"
+
+
+_DRAW: dict[str, Callable[[WidgetSpec, Any], tuple[bool, Any]]] = {
+    "slider_float": _draw_slider_float,
+    "drag_float": _draw_drag_float,
+    "slider_int": _draw_slider_int,
+    "drag_int": _draw_drag_int,
+    "checkbox": _draw_checkbox,
+    "combo": _draw_combo,
+    "color3": _draw_color,
+    "color4": _draw_color,
+    "vec2": _draw_vector,
+    "vec3": _draw_vector,
+    "vec4": _draw_vector,
+    "text": _draw_text,
+}
+
+
+def _fmt_bound(x: float | None) -> str:
+    return "-inf" if x is None else f"{x:g}"
+
+
+# -- YAML ----------------------------------------------------------------------------------
+
+
+def yaml_params(path: str | Path, pass_name: str) -> dict[str, Any]:
+    """The ``params:`` pass ``pass_name`` has in the pipeline file now (for "reset")."""
+    doc = load_pipeline(path)
+    if pass_name not in doc.spec.passes:
+        raise KeyError(f"{path}: no pass named '{pass_name}'")
+    return dict(doc.spec.passes[pass_name].params)
+
+
+def save_params_to_yaml(path: str | Path, pass_name: str, values: Mapping[str, Any]) -> bool:
+    """Write ``values`` into pass ``pass_name``'s ``params:`` in the pipeline file.
+
+    A value is written if the file already names it or if it differs from the model's
+    default, so saving every field does not fill the file with defaults. Only the text of
+    the changed values is replaced (located by ruamel.yaml's round-trip composer); every
+    other byte, comments and flow/block style included, stays as it was. The new file is
+    checked to load with these params, then replaces the old one atomically.
+    Returns False when the file already said all that (nothing written).
+    """
+    path = Path(path)
+    with path.open(encoding="utf-8", newline="") as f:  # CRLF files stay CRLF
+        text = f.read()
+    pass_node, params_node, type_name = _locate(text, path, pass_name)
+    params_cls = _params_class(type_name, path, pass_name)
+    existing = _plain(_file_params(text, pass_name))
+    wanted = dict(existing)
+    for name, value in values.items():
+        value = _plain(value)
+        info = params_cls.model_fields.get(name)
+        if name in existing or info is None or value != _plain(info.default):
+            wanted[name] = value  # unknown names stay in, for the model to refuse
+    if wanted == existing:
+        return False
+    try:
+        params_cls.model_validate(wanted)
+    except ValidationError as exc:
+        raise ValueError(f"{path}: pass '{pass_name}': invalid params: {exc}") from exc
+    new_text = _edit(text, pass_name, pass_node, params_node, existing, wanted)
+    if _plain(parse_pipeline(new_text, str(path)).spec.passes[pass_name].params) != wanted:
+        raise RuntimeError(f"{path}: editing pass '{pass_name}' did not give its params")
+    _write_atomically(path, new_text)
+    return True
+
+
+def _locate(text: str, path: Path, pass_name: str) -> tuple[MappingNode, Node | None, str]:
+    """The pass's mapping node, its ``params`` value node (None: absent) and its type."""
+    root = YAML(typ="rt").compose(text)
+    passes = _child(root, "passes")
+    pass_node = _child(passes, pass_name) if isinstance(passes, MappingNode) else None
+    if not isinstance(pass_node, MappingNode):
+        raise KeyError(f"{path}: no pass named '{pass_name}'")
+    type_node = _child(pass_node, "type")
+    if not isinstance(type_node, ScalarNode):
+        raise ValueError(f"{path}: pass '{pass_name}' has no type")
+    return pass_node, _child(pass_node, "params"), str(type_node.value)
+
+
+def _params_class(type_name: str, path: Path, pass_name: str) -> type[PassParams]:
+    cls = REGISTRY.get(type_name)
+    if cls is None:
+        raise ValueError(f"{path}: pass '{pass_name}' has unknown type '{type_name}'")
+    return cls.Params
+
+
+def _child(node: Node | None, key: str) -> Node | None:
+    if not isinstance(node, MappingNode):
+        return None
+    for k, v in node.value:
+        if isinstance(k, ScalarNode) and k.value == key:
+            return v
+    return None
+
+
+def _file_params(text: str, pass_name: str) -> dict[str, Any]:
+    params = YAML(typ="safe").load(text)["passes"][pass_name].get("params")
+    if params is None:
+        return {}
+    if not isinstance(params, dict):
+        raise ValueError(f"pass '{pass_name}': params must be a mapping")
+    return params
+
+
+def _is_null(node: Node) -> bool:
+    return isinstance(node, ScalarNode) and node.tag.endswith(":null")
+
+
+def _edit(text: str, pass_name: str, pass_node: MappingNode, params_node: Node | None,
+          existing: dict[str, Any], wanted: dict[str, Any]) -> str:
+    """Splice the changes into ``text``, from the end backwards so earlier offsets hold."""
+    added = {k: v for k, v in wanted.items() if k not in existing}
+    if params_node is None or _is_null(params_node):
+        return _add_params(text, pass_node, params_node, wanted)
+    assert isinstance(params_node, MappingNode)
+    edits: list[tuple[int, int, str]] = []
+    for key, value_node in params_node.value:
+        name = key.value
+        if name in wanted and wanted[name] != existing.get(name):
+            if isinstance(value_node, CollectionNode) and not value_node.flow_style:
+                return _round_trip_edit(text, pass_name, wanted)  # a block collection
+            edits.append((value_node.start_mark.index, value_node.end_mark.index,
+                          _flow_yaml(wanted[name])))
+    if added:
+        last = params_node.value[-1][1] if params_node.value else None
+        if isinstance(last, CollectionNode) and not last.flow_style:
+            return _round_trip_edit(text, pass_name, wanted)  # its end is not marked exactly
+        edits.append(_insertion(text, params_node, added))
+    for start, end, new in sorted(edits, reverse=True):
+        text = text[:start] + new + text[end:]
+    return text
+
+
+def _insertion(text: str, mapping: MappingNode, added: dict[str, Any]) -> tuple[int, int, str]:
+    """Where and what to insert for new keys of ``mapping``, in its own style."""
+    pairs = [f"{k}: {_flow_yaml(v)}" for k, v in added.items()]
+    if mapping.flow_style:
+        if not mapping.value:  # "{}": right after the brace
+            at_ = mapping.start_mark.index + 1
+            return at_, at_, ", ".join(pairs)
+        at_ = mapping.value[-1][1].end_mark.index
+        return at_, at_, "".join(f", {p}" for p in pairs)
+    indent = " " * mapping.value[0][0].start_mark.column
+    at_ = _line_end(text, mapping.value[-1][1].end_mark.index)
+    return at_, at_, "".join(f"{_newline(text)}{indent}{p}" for p in pairs)
+
+
+def _add_params(text: str, pass_node: MappingNode, null_node: Node | None,
+                wanted: dict[str, Any]) -> str:
+    """A pass without ``params:`` gets ``params: {...}`` after its ``type``/``when``."""
+    flow = _flow_yaml(wanted)
+    if null_node is not None:
+        # "params:" with nothing after it: the empty value's mark is the next token's, so
+        # write right after the key's colon instead.
+        key = next(k for k, v in pass_node.value if v is null_node)
+        at_ = text.index(":", key.end_mark.index) + 1
+        return text[:at_] + f" {flow}" + text[at_:]
+    anchors = [(k, v) for k, v in pass_node.value if k.value in ("type", "when")]
+    key, value = max(anchors, key=lambda kv: kv[1].end_mark.index)
+    if pass_node.flow_style:
+        at_ = value.end_mark.index
+        return text[:at_] + f", params: {flow}" + text[at_:]
+    at_ = _line_end(text, value.end_mark.index)
+    line = f"{_newline(text)}{' ' * key.start_mark.column}params: {flow}"
+    return text[:at_] + line + text[at_:]
+
+
+def _line_end(text: str, index: int) -> int:
+    """The end of the line holding ``index`` (before its line break): past a trailing
+    comment."""
+    newline = text.find("\n", index)
+    if newline < 0:
+        return len(text)
+    return newline - 1 if newline > 0 and text[newline - 1] == "\r" else newline
+
+
+def _newline(text: str) -> str:
+    return "\r\n" if "\r\n" in text else "\n"
+
+
+def _round_trip_edit(text: str, pass_name: str, wanted: dict[str, Any]) -> str:
+    """Fallback for a value written as a block collection, whose end the composer does not
+    mark exactly: a ruamel round trip, which keeps comments and order but may re-wrap long
+    flow collections elsewhere."""
+    yaml = YAML(typ="rt")
+    yaml.width = 4096
+    yaml.preserve_quotes = True
+    data = yaml.load(text)
+    params = data["passes"][pass_name]["params"]
+    for k, v in wanted.items():
+        params[k] = v
+    buf = StringIO()
+    yaml.dump(data, buf)
+    return buf.getvalue()
+
+
+def _plain(value: Any) -> Any:
+    """A value as YAML holds it: lists for tuples, enum values, Python scalars."""
+    if isinstance(value, enum.Enum):
+        return _plain(value.value)
+    if isinstance(value, tuple | list):
+        return [_plain(v) for v in value]
+    if isinstance(value, Mapping):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if hasattr(value, "item") and not isinstance(value, str | bytes):
+        return value.item()  # numpy scalars
+    return value
+
+
+def _flow_yaml(value: Any) -> str:
+    """``value`` as one line of flow-style YAML, as ruamel would write it."""
+    yaml = YAML(typ="rt")
+    yaml.default_flow_style = True
+    yaml.width = 1 << 30  # one line, whatever its length
+    buf = StringIO()
+    # Inside a mapping: in a flow list ruamel writes a one-pair map without its braces.
+    yaml.dump({"v": _plain(value)}, buf)
+    return buf.getvalue().strip()[len("{v: "):-1]
+
+
+def _write_atomically(path: Path, text: str) -> None:
+    """Write a temporary file next to ``path``, then rename it over: a reader (the viewer's
+    file watcher) sees the old file or the new one, never half of one."""
+    mode = path.stat().st_mode & 0o777
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.chmod(tmp, mode)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
