@@ -27,6 +27,7 @@ export XDG_RUNTIME_DIR=/tmp/xdg-runtime XDG_CACHE_HOME=/tmp/xdg-cache
 mkdir -p -m 700 "$XDG_RUNTIME_DIR"
 python3 -m pip install -q --no-index --find-links .gl/wheels \
     vulkan cffi pydantic ruamel.yaml pygltflib etcpak texture2ddecoder openexr flip-evaluator \
+    glfw imgui-bundle watchdog \
     2>&1 | tail -2
 # test assets travel in .gl/assets (../shared does not)
 [ -d .gl/assets ] && export HIMALAYA_ASSETS=$PWD/.gl/assets

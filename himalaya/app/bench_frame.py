@@ -7,11 +7,14 @@ the GPU (a frame slot coming free) and the timestamp read-back outside the measu
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import statistics
 import time
+from collections.abc import Callable, Iterator
 from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -45,6 +48,9 @@ def add_parser(bsub: argparse._SubParsersAction) -> None:
     p.add_argument("--warmup", type=int, default=10)
     p.add_argument("--replicate", type=int, default=1,
                    help="repeat every instance this many times")
+    p.add_argument("--ui", action="store_true",
+                   help="end the frame with the viewer's ImGui overlay drawing ImGui's demo "
+                        "window (host time then includes building the UI and recording it)")
     p.add_argument("--format", choices=("text", "json"), default="text")
     p.set_defaults(run=run)
 
@@ -93,9 +99,14 @@ def run_pt(args: argparse.Namespace) -> int:
     return 0
 
 
-def bench_frame(renderer: object, frames: int, warmup: int) -> dict[str, object]:
+def bench_frame(renderer: object, frames: int, warmup: int,
+                before_frame: Callable[[], None] | None = None) -> dict[str, object]:
+    """``before_frame``: host work that belongs to every frame (building a UI), timed."""
     ex = renderer.executor  # type: ignore[attr-defined]
-    ex.render(warmup)
+    for _ in range(warmup):
+        if before_frame is not None:
+            before_frame()
+        ex.render_frame()
     host = []
     gpu: dict[str, list[float]] = {}
     for _ in range(frames):
@@ -103,6 +114,8 @@ def bench_frame(renderer: object, frames: int, warmup: int) -> dict[str, object]
         for name, ms in ex.read_timings().items():
             gpu.setdefault(name, []).append(ms)
         t0 = time.perf_counter()
+        if before_frame is not None:
+            before_frame()
         ex.render_frame()
         host.append(time.perf_counter() - t0)
     ex.wait_idle()
@@ -121,15 +134,55 @@ def bench_frame(renderer: object, frames: int, warmup: int) -> dict[str, object]
     }
 
 
+@contextlib.contextmanager
+def _demo_ui(size: tuple[int, int]) -> Iterator[tuple[Callable, Callable[[], None]]]:
+    """The viewer's overlay after the pipeline, into an offscreen image, drawing ImGui's
+    demo window: the cost of the UI without a window."""
+    from imgui_bundle import imgui
+
+    from himalaya.app.viewer.compose import compose
+    from himalaya.passes.ui.imgui_overlay import configure_io
+
+    context = imgui.create_context()
+    io = imgui.get_io()
+    io.set_ini_filename(None)
+    configure_io(io)
+    io.display_size = imgui.ImVec2(*size)
+    io.delta_time = 1 / 60
+
+    def frame() -> None:
+        imgui.new_frame()
+        imgui.set_next_window_size(imgui.ImVec2(520, 640), imgui.Cond_.always)
+        imgui.show_demo_window()
+        imgui.render()
+
+    def compose_ui(doc: Any) -> Any:
+        return compose(doc, target_format="rgba8")
+
+    try:
+        yield compose_ui, frame
+    finally:
+        imgui.destroy_context(context)
+
+
 def run(args: argparse.Namespace) -> int:
     from himalaya.app.options import parse_overrides
     from himalaya.app.renderer import Renderer, load_scene
 
     scene = replicate(load_scene(args.scene), args.replicate)
     env = None if args.env == "none" else args.env
-    with Renderer(scene, args.pipeline, size=args.size, env=env, camera=args.camera,
-                  overrides=parse_overrides(args.overrides)) as r:
-        result = bench_frame(r, args.frames, args.warmup)
+    with contextlib.ExitStack() as stack:
+        compose, before_frame = None, None
+        if args.ui:
+            compose, before_frame = stack.enter_context(_demo_ui(args.size))
+        r = stack.enter_context(Renderer(
+            scene, args.pipeline, size=args.size, env=env, camera=args.camera,
+            overrides=parse_overrides(args.overrides), compose=compose))
+        if args.ui:
+            from himalaya.passes.ui.imgui_overlay import shutdown
+
+            stack.callback(shutdown, r.ctx)  # the overlay's textures, before the context
+        result = bench_frame(r, args.frames, args.warmup, before_frame)
     if args.format == "json":
         print(json.dumps(result))
         return 0

@@ -171,3 +171,15 @@ def test_shader_error_exits_2_with_file_and_line(capsys, tmp_path, monkeypatch):
                        "--output", str(tmp_path / "x.png"), "--size", "8x8")
     assert code == 2
     assert "tonemap.comp:" in err and "sanitise" in err and "Traceback" not in err
+
+
+@pytest.mark.gpu
+@pytest.mark.parametrize("ui", [False, True])
+def test_bench_frame_json_with_and_without_the_ui_overlay(shared_ctx, capsys, ui):
+    argv = ["bench", "frame", "--size", "64x48", "--frames", "3", "--warmup", "1",
+            "--format", "json", "--env", "none"] + (["--ui"] if ui else [])
+    code, out, _ = run(capsys, *argv)
+    result = json.loads(out)
+    assert code == 0 and result["width"] == 64 and result["host_ms_median"] > 0
+    assert ("viewer_ui" in result["gpu_ms"]) == ui
+    assert "tonemap" in result["gpu_ms"]

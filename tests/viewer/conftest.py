@@ -1,4 +1,5 @@
-"""A virtual X display (Xvfb) for the window tests, and a validated viewer on it."""
+"""A virtual X display (Xvfb) for the window tests, and validated viewers on it
+(test_viewer.py still has its own copy of ``make_viewer``, which wins there)."""
 
 from __future__ import annotations
 
@@ -6,8 +7,9 @@ import os
 import shutil
 import subprocess
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -52,3 +54,29 @@ def pipelines(tmp_path: Path) -> Path:
     dest = tmp_path / "pipelines"
     shutil.copytree(REPO / "pipelines", dest)
     return dest
+
+
+@pytest.fixture
+def make_viewer(xvfb: str) -> Iterator[Callable[..., Any]]:
+    """Viewers on the Xvfb display, with validation (320x240, no live reload unless
+    asked). Any validation message, or a panel that raised, fails the test."""
+    from himalaya.app.viewer.app import Viewer, ViewerOptions
+
+    made: list[Any] = []
+
+    def make(**kw: Any) -> Any:
+        kw.setdefault("size", (320, 240))
+        kw.setdefault("env_size", 64)
+        kw.setdefault("watch", False)
+        viewer = Viewer(ViewerOptions(validation=True, **kw))
+        made.append(viewer)
+        return viewer
+
+    yield make
+    for viewer in made:
+        panel_error = viewer.session.errors.get("ui")
+        messages = list(viewer.ctx.validation.messages)
+        viewer.close()
+        messages += viewer.ctx.validation.messages[len(messages):]
+        assert not messages, "validation messages:\n" + "\n".join(messages)
+        assert panel_error is None, panel_error.text

@@ -4,7 +4,7 @@ message fails the test. Frames are stepped one by one, as a user's session would
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -20,28 +20,6 @@ PT = REPO / "pipelines" / "reference_pt.yaml"
 SIZE = (320, 240)
 
 pytestmark = pytest.mark.usefixtures("xvfb")
-
-
-@pytest.fixture
-def make_viewer() -> Iterator[Callable[..., Any]]:
-    from himalaya.app.viewer.app import Viewer, ViewerOptions
-
-    made: list[Any] = []
-
-    def make(**kw: Any) -> Any:
-        kw.setdefault("size", SIZE)
-        kw.setdefault("env_size", 64)
-        kw.setdefault("watch", False)
-        viewer = Viewer(ViewerOptions(validation=True, **kw))
-        made.append(viewer)
-        return viewer
-
-    yield make
-    for viewer in made:
-        messages = list(viewer.ctx.validation.messages)
-        viewer.close()
-        messages += viewer.ctx.validation.messages[len(messages):]
-        assert not messages, "validation messages:\n" + "\n".join(messages)
 
 
 def steps(viewer: Any, n: int, **kw: Any) -> None:
@@ -213,3 +191,13 @@ def test_a_broken_shader_edit_shows_file_and_line_and_a_fix_reloads(make_viewer,
                                    "vec3 c = sanitize(hdr.rgb) * scale * 4.0;"))
     until(viewer, lambda: "shader" not in viewer.session.errors)
     assert shot(viewer).mean() > before.mean() + 5
+
+
+def test_f12_writes_a_screenshot_and_says_where(make_viewer, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    viewer = make_viewer()
+    steps(viewer, 1)
+    steps(viewer, 1, inputs=InputFrame(pressed=frozenset({"screenshot"})))
+    shots = list((tmp_path / "out").glob("shot-*.png"))
+    assert len(shots) == 1 and shots[0].stat().st_size > 1000
+    assert any(str(shots[0].resolve()) in n.text for n in viewer.session.notices)

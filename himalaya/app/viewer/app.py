@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from himalaya.app.viewer.free_camera import ACTIONS, MODIFIER_KEYS, MOVE_KEYS, InputState
+from himalaya.app.viewer.session import Message
 from himalaya.app.viewer.window import InputFrame, Window
 
 log = logging.getLogger("himalaya.viewer")
@@ -136,13 +137,19 @@ class Viewer:
         frame_input = inputs if inputs is not None else self.window.input(
             ui_wants_mouse=io.want_capture_mouse, ui_wants_keyboard=io.want_capture_keyboard)
         self._handle_actions(frame_input)
+        user_shot = "screenshot" in frame_input.pressed
         self._update_camera(dt, frame_input)
         if self.watch is not None:
             changed = self.watch.take()
             if changed:
                 self.session.apply_file_changes(changed)
         self._draw_ui(now)
-        return self._render(capture, now)
+        alive = self._render(capture or user_shot, now)
+        if user_shot and not capture:
+            path = self.save_screenshot(Path("out") / time.strftime("shot-%Y%m%d-%H%M%S.png"))
+            self.session.notices.append(Message(f"screenshot: {path}"))
+            log.info("screenshot written to %s", path)
+        return alive
 
     def save_screenshot(self, path: str | Path) -> Path:
         from himalaya.app.image_io import write_image

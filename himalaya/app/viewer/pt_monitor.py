@@ -80,7 +80,21 @@ class PathTracingMonitor:
 
     @property
     def samples(self) -> int:
-        return int(self.renderer.executor.history_frames) if self.active else 0
+        """Samples per pixel in the accumulation (it stops at the pass's target_samples)."""
+        pt = self.renderer.path_tracer()
+        if pt is None:
+            return 0
+        ex = self.renderer.executor
+        target = int(ex.params_of(pt.name).get("target_samples", 0))
+        n = int(ex.history_frames)
+        return min(n, target) if target else n
+
+    @property
+    def target(self) -> int:
+        pt = self.renderer.path_tracer()
+        if pt is None:
+            return 0
+        return int(self.renderer.executor.params_of(pt.name).get("target_samples", 0))
 
     def current(self) -> Accumulation:
         ex = self.renderer.executor
