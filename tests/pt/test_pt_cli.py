@@ -44,6 +44,7 @@ def test_render_spp_exr_and_denoise(shared_ctx, capsys, tmp_path):
     assert "4 samples per pixel, 0 NaN/Inf samples rejected" in out
     radiance = read_exr(exr)
     assert radiance.shape == (24, 32, 3) and np.isfinite(radiance).all()
+    pytest.importorskip("pyoidn")  # the GPU machines cannot carry its wheel
     png = tmp_path / "pt.png"
     assert main(["render", "--pipeline", str(PT), "--spp", "4", "--size", "32x24",
                  "--denoise", "--output", str(png), "--set", "trace.clamp=50"]) == 0
