@@ -232,14 +232,18 @@ class Swapchain:
             vk.lib.vkDestroySemaphore(self.ctx.device, s, vk.ffi.NULL)
         self._rendered = []
 
-    def _choose_format(self) -> tuple[int, str]:
+    def _surface_list(self, fn: Any, item: str, what: str) -> Any:
+        """A surface query of Vulkan's count-then-fill kind."""
         n = vk.ffi.new("uint32_t*")
         pd = self.ctx.physical_device
-        vk.check(self._formats_fn(pd, self.surface, n, vk.ffi.NULL),
-                 "vkGetPhysicalDeviceSurfaceFormatsKHR")
-        formats = vk.ffi.new("VkSurfaceFormatKHR[]", n[0])
-        vk.check(self._formats_fn(pd, self.surface, n, formats),
-                 "vkGetPhysicalDeviceSurfaceFormatsKHR")
+        vk.check(fn(pd, self.surface, n, vk.ffi.NULL), what)
+        items = vk.ffi.new(f"{item}[]", n[0])
+        vk.check(fn(pd, self.surface, n, items), what)
+        return items
+
+    def _choose_format(self) -> tuple[int, str]:
+        formats = self._surface_list(self._formats_fn, "VkSurfaceFormatKHR",
+                                     "vkGetPhysicalDeviceSurfaceFormatsKHR")
         offered = {(f.format, f.colorSpace) for f in formats}
         for fmt, name in FORMATS.items():
             if (fmt, SRGB_NONLINEAR) in offered:
@@ -249,14 +253,8 @@ class Swapchain:
     def _choose_mode(self) -> int:
         if self.vsync:
             return FIFO  # always supported
-        n = vk.ffi.new("uint32_t*")
-        pd = self.ctx.physical_device
-        vk.check(self._modes_fn(pd, self.surface, n, vk.ffi.NULL),
-                 "vkGetPhysicalDeviceSurfacePresentModesKHR")
-        modes = vk.ffi.new("VkPresentModeKHR[]", n[0])
-        vk.check(self._modes_fn(pd, self.surface, n, modes),
-                 "vkGetPhysicalDeviceSurfacePresentModesKHR")
-        offered = set(modes)
+        offered = set(self._surface_list(self._modes_fn, "VkPresentModeKHR",
+                                         "vkGetPhysicalDeviceSurfacePresentModesKHR"))
         for mode in (MAILBOX, IMMEDIATE):
             if mode in offered:
                 return mode
