@@ -106,21 +106,33 @@ class Renderer:
 
     # -- public API ------------------------------------------------------------------------
 
-    def set_pipeline(self, pipeline: str | Path, *, keep_params: bool = False) -> None:
+    def set_pipeline(self, pipeline: str | Path, *, keep_params: bool = False,
+                     drop: tuple[str, ...] = ()) -> None:
         """Switch to (or reload) a pipeline file. A file that does not load or compile
         raises GraphError and leaves the current pipeline running. ``keep_params``: keep
-        the parameter changes made since (a reload of the same file)."""
+        the parameter changes made since (a reload of the same file), except those of
+        the passes named in ``drop``."""
         overrides = self.executor.options.overrides if keep_params else {}
+        if drop:
+            overrides = {k: v for k, v in overrides.items() if k not in drop}
         self._options = replace(self._options, viewport=self.size, overrides=overrides)
-        executor = self._make_executor(pipeline, self.executor.camera)
+        # the new executor (and a first PtScene) rewrite the shared per-frame sets, which
+        # the running frames bind
+        self.executor.wait_idle()
+        try:
+            executor = self._make_executor(pipeline, self.executor.camera)
+        except BaseException:
+            self.executor.activate()
+            raise
         old, self.executor = self.executor, executor
         old.destroy()
         self.pipeline_file = Path(pipeline)
         self._write_static_frame_data()
 
-    def recompose(self) -> None:
-        """Compile the current pipeline again through ``compose`` (its result changed)."""
-        self.set_pipeline(self.pipeline_file, keep_params=True)
+    def recompose(self, drop: tuple[str, ...] = ()) -> None:
+        """Compile the current pipeline again through ``compose`` (its result changed);
+        ``drop``: passes whose parameter changes no longer apply."""
+        self.set_pipeline(self.pipeline_file, keep_params=True, drop=drop)
 
     @property
     def plan(self) -> Any:
@@ -214,12 +226,12 @@ class Renderer:
 
     def resize(self, size: tuple[int, int], *, reframe: bool = True) -> None:
         """A new viewport size; ``reframe``: a new starting camera for its aspect (the
-        viewer keeps its own camera instead)."""
+        viewer keeps its own camera instead). On failure the old size stays."""
+        self.executor.resize(size)
         self.size = size
         self._options = replace(self._options, viewport=size)
         if reframe:
             self.executor.set_view(self._camera(None))
-        self.executor.resize(size)
 
     def timings_ms(self) -> dict[str, float]:
         return self.executor.timings_ms()

@@ -21,8 +21,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="render this many frames, write --screenshot and exit "
                         f"(default: until the window closes; headless: {HEADLESS_FRAMES})")
     p.add_argument("--screenshot", default=None,
-                   help="where the last frame goes (with --frames; headless default "
-                        f"{DEFAULT_OUTPUT})")
+                   help="with --frames: where the last frame goes (default "
+                        f"{DEFAULT_OUTPUT}); without: where F12 writes")
     p.add_argument("--no-vsync", dest="vsync", action="store_false",
                    help="present without waiting for the display's refresh")
     p.add_argument("--no-watch", dest="watch", action="store_false",
@@ -60,6 +60,9 @@ def _interactive(args: argparse.Namespace) -> int:
         written = viewer.run(args.frames, screenshot)
     if written is not None:
         print(f"wrote {written} ({viewer.frames} frame(s))")
+    elif args.frames is not None:
+        print(f"the window closed after {viewer.frames} of {args.frames} frames: "
+              "no screenshot written")
     return 0
 
 

@@ -147,3 +147,18 @@ def _buf_update(p, s):
 @fake("writer_side", side_effects=True)
 def _side(p, s):
     return [sampled("src")]
+
+
+@fake("history_load")
+def _history_load(p, s):
+    return [storage_read("src", history=True), storage_write("out", ImageDesc("rgba16f"))]
+
+
+@fake("history_sample")
+def _history_sample(p, s):
+    return [sampled("src", history=True), storage_write("out", ImageDesc("rgba16f"))]
+
+
+_ui = fake("ui", kind="graphics")(lambda p, s: [sampled("background"),
+                                                color_attachment("target", ImageDesc("rgba8"))])
+_ui.records_every_frame = True

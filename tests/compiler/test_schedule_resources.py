@@ -41,6 +41,69 @@ def test_readers_needing_different_layouts_are_ordered():
     assert plan.levels == (("a",), ("s",), ("t",), ("j",))
 
 
+def test_no_two_readers_in_different_layouts_share_a_level():
+    # s and u sample x, t loads it as storage: t must not run beside s or u
+    plan = compile_yaml("""
+        pipeline: l
+        passes:
+          a: {type: gen, writes: {out: x}}
+          s: {type: filter, reads: {src: x}, writes: {out: y}}
+          u: {type: filter, reads: {src: x}, writes: {out: v}}
+          t: {type: load_filter, reads: {src: x}, writes: {out: z}}
+          j: {type: combine, reads: {a: y, b: z}, writes: {out: w}}
+          k: {type: combine, reads: {a: w, b: v}, writes: {out: o}}
+        outputs: [o]
+    """)
+    level = {p.name: p.level for p in plan.passes}
+    assert level["t"] not in (level["s"], level["u"])
+
+
+def test_readers_of_a_history_in_different_layouts_are_ordered():
+    plan = compile_yaml("""
+        pipeline: h
+        passes:
+          acc: {type: temporal, reads: {current: x, history: acc.history}, writes: {out: acc}}
+          x: {type: gen, writes: {out: x}}
+          view: {type: history_sample, reads: {src: acc.history}, writes: {out: v}}
+          load: {type: history_load, reads: {src: acc.history}, writes: {out: l}}
+          j: {type: combine, reads: {a: v, b: l}, writes: {out: o}}
+        outputs: [o, acc]
+    """)
+    level = {p.name: p.level for p in plan.passes}
+    assert level["view"] != level["load"]
+
+
+def test_layout_order_follows_the_data_where_it_relates_the_readers():
+    # 'late' is first in the file but reads what 'early' makes from the same history:
+    # ordering them by file order would be a false cycle
+    plan = compile_yaml("""
+        pipeline: h
+        passes:
+          late: {type: combine, reads: {a: e, b: acc.history}, writes: {out: o}}
+          early: {type: history_load, reads: {src: acc.history}, writes: {out: e}}
+          acc: {type: temporal, reads: {current: o, history: acc.history}, writes: {out: acc}}
+        outputs: [acc]
+    """)
+    level = {p.name: p.level for p in plan.passes}
+    assert level["early"] < level["late"] < level["acc"]
+
+
+def test_a_pass_recorded_every_frame_runs_last_in_a_segment_of_its_own():
+    plan = compile_yaml("""
+        pipeline: ui
+        passes:
+          a: {type: gen, writes: {out: x}}
+          ui: {type: ui, reads: {background: x}, writes: {target: screen}}
+          b: {type: filter, reads: {src: x}, writes: {out: y}}
+          c: {type: filter, reads: {src: y}, writes: {out: z}}
+        outputs: [screen, z]
+    """)
+    assert plan.levels[-1] == ("ui",)
+    dynamic = [s for s in plan.segments if s.dynamic]
+    assert [s.passes for s in dynamic] == [("ui",)]
+    assert all(not s.dynamic for s in plan.segments if "ui" not in s.passes)
+
+
 def test_no_async_queue_means_everything_on_graphics():
     plan = compile_yaml(GRAPHICS_AND_COMPUTE)
     assert {p.queue for p in plan.passes} == {"graphics"}

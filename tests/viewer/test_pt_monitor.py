@@ -55,5 +55,13 @@ def test_a_denoised_image_is_shown_only_for_its_accumulation(renderer):
         renderer.executor.reset_history()  # what a camera move does
         renderer.executor.render_frame()
         assert m.denoised_texture() is None
+        # a rebuild restarts the frame count from 0: still another accumulation
+        renderer.executor.render(2)
+        m.denoise_now()
+        m.wait()
+        assert m.denoised_texture() is not None
+        renderer.resize((40, 30))
+        renderer.executor.render(2)
+        assert m.denoised_texture() is None
     finally:
         m.close()

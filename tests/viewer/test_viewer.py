@@ -201,3 +201,54 @@ def test_f12_writes_a_screenshot_and_says_where(make_viewer, tmp_path, monkeypat
     shots = list((tmp_path / "out").glob("shot-*.png"))
     assert len(shots) == 1 and shots[0].stat().st_size > 1000
     assert any(str(shots[0].resolve()) in n.text for n in viewer.session.notices)
+
+
+def test_a_pipeline_that_fails_to_build_leaves_the_running_one_intact(make_viewer, pipelines):
+    viewer = make_viewer()
+    viewer.ui_visible = False
+    if 8 in viewer.ctx.caps.msaa_sample_counts:
+        pytest.skip("the device renders MSAA 8: no build failure to provoke")
+    before = shot(viewer)
+    broken = pipelines / "raster_msaa8.yaml"
+    broken.write_text((pipelines / "raster.yaml").read_text().replace("msaa: 4", "msaa: 8"))
+    assert not viewer.session.switch_pipeline(broken)
+    assert "8 samples" in viewer.session.last_error()
+    steps(viewer, 3)  # the fixture fails the test on any validation message
+    assert np.abs(shot(viewer) - before).max() <= 2
+
+
+def test_screenshots_on_consecutive_frames(make_viewer):
+    viewer = make_viewer()
+    images = [shot(viewer) for _ in range(4)]
+    assert all(image.shape == images[0].shape for image in images)
+
+
+def test_a_screenshot_waits_for_a_presented_frame(make_viewer, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    viewer = make_viewer()
+    steps(viewer, 1)
+    real = viewer.swapchain.acquire
+    out_of_date = [True]
+
+    def acquire(slot: int, capture: bool = False) -> Any:
+        if out_of_date.pop() if out_of_date else False:
+            return None
+        return real(slot, capture=capture)
+
+    monkeypatch.setattr(viewer.swapchain, "acquire", acquire)
+    steps(viewer, 1, inputs=InputFrame(pressed=frozenset({"screenshot"})))  # out of date
+    assert not list(tmp_path.glob("out/shot-*.png"))
+    steps(viewer, 1)
+    assert len(list(tmp_path.glob("out/shot-*.png"))) == 1
+
+
+def test_view_settings_of_one_pick_do_not_carry_over_to_the_next(make_viewer):
+    from himalaya.app.viewer.compose import PICK_PASS
+
+    viewer = make_viewer()
+    session = viewer.session
+    assert session.pick("hdr_ms")
+    assert session.set_param(PICK_PASS, exposure=4.0)
+    assert session.pick("depth")
+    assert viewer.renderer.executor.params_of(PICK_PASS)["exposure"] == 0.0
+    steps(viewer, 1)

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from himalaya.app.viewer.free_camera import ACTIONS, MODIFIER_KEYS, MOVE_KEYS, InputState
-from himalaya.app.viewer.session import Message
+from himalaya.app.viewer.session import FAILURES, Message
 from himalaya.app.viewer.window import InputFrame, Window
 
 log = logging.getLogger("himalaya.viewer")
@@ -54,7 +54,9 @@ class Viewer:
         self._stack = contextlib.ExitStack()
         self.options = options
         self.ui_visible = True
-        self.frames = 0
+        self.frames = 0  # frames presented
+        self.screenshot_path: Path | None = None  # where F12 writes (None: out/shot-*.png)
+        self._shot_pending = False
         self.status = ViewerStatus(vsync=options.vsync)
         try:
             self.window = Window("Himalaya", options.size)
@@ -104,18 +106,21 @@ class Viewer:
     # -- the loop ---------------------------------------------------------------------------
 
     def run(self, frames: int | None = None, screenshot: str | Path | None = None) -> Path | None:
-        """Render until the window closes, or ``frames`` frames; with ``screenshot`` the
-        last frame is written there (what the window shows, overlay included)."""
-        written = None
+        """Render until the window closes, or until ``frames`` frames were presented; with
+        both ``frames`` and ``screenshot`` the last one is written there (what the window
+        shows, overlay included) and its path returned. With ``screenshot`` alone, F12
+        writes there. Steps that present nothing (minimised) do not count."""
+        if frames is None and screenshot is not None:
+            self.screenshot_path = Path(screenshot)
         while not self.window.should_close():
             last = frames is not None and self.frames == frames - 1
             if not self.step(capture=last and screenshot is not None):
                 break
-            if last:
+            if frames is not None and self.frames >= frames:
                 break
-        if screenshot is not None:
-            written = self.save_screenshot(screenshot)
-        return written
+        if frames is not None and screenshot is not None and self.frames >= frames:
+            return self.save_screenshot(screenshot)
+        return None
 
     def step(self, *, capture: bool = False, inputs: InputFrame | None = None) -> bool:
         """One frame: events, camera, live reload, UI, render, present. False once the
@@ -137,19 +142,29 @@ class Viewer:
         frame_input = inputs if inputs is not None else self.window.input(
             ui_wants_mouse=io.want_capture_mouse, ui_wants_keyboard=io.want_capture_keyboard)
         self._handle_actions(frame_input)
-        user_shot = "screenshot" in frame_input.pressed
+        # a screenshot waits for a frame that is presented (not an out-of-date one)
+        self._shot_pending |= "screenshot" in frame_input.pressed
         self._update_camera(dt, frame_input)
         if self.watch is not None:
             changed = self.watch.take()
             if changed:
                 self.session.apply_file_changes(changed)
         self._draw_ui(now)
-        alive = self._render(capture or user_shot, now)
-        if user_shot and not capture:
-            path = self.save_screenshot(Path("out") / time.strftime("shot-%Y%m%d-%H%M%S.png"))
-            self.session.notices.append(Message(f"screenshot: {path}"))
-            log.info("screenshot written to %s", path)
-        return alive
+        user_shot = self._shot_pending and not capture
+        if self._render(capture or user_shot, now) and user_shot:
+            self._shot_pending = False
+            self._save_user_screenshot()
+        return True
+
+    def _save_user_screenshot(self) -> None:
+        path = self.screenshot_path or Path("out") / time.strftime("shot-%Y%m%d-%H%M%S.png")
+        try:
+            written = self.save_screenshot(path)
+        except (OSError, RuntimeError) as exc:
+            self.session.errors["screenshot"] = Message(f"screenshot {path}: {exc}")
+            return
+        self.session.notices.append(Message(f"screenshot: {written}"))
+        log.info("screenshot written to %s", written)
 
     def save_screenshot(self, path: str | Path) -> Path:
         from himalaya.app.image_io import write_image
@@ -174,12 +189,18 @@ class Viewer:
         self.window.resized = False
         size = self.window.framebuffer_size()
         if not self.swapchain.recreate(size, self.status.vsync):
+            self.swapchain.needs_recreate = True  # again once the surface has an area
             return False
         extent = self.swapchain.extent
-        ex = self.renderer.executor
-        ex.forget_imports()
+        self.renderer.executor.forget_imports()
         if extent != self.renderer.size:
-            self.renderer.resize(extent, reframe=False)
+            try:
+                self.renderer.resize(extent, reframe=False)
+            except FAILURES as exc:
+                # the graph stays at its old size; the overlay scales it into the window
+                self.session.errors["resize"] = Message(f"resize to {extent}: {exc}")
+                return True
+            self.session.errors.pop("resize", None)
         self.renderer.executor.set_view(self.camera.view(extent[0] / extent[1]))
         return True
 
@@ -217,11 +238,12 @@ class Viewer:
         imgui.render()
 
     def _render(self, capture: bool, frame_start: float) -> bool:
+        """Render and present one frame; False when nothing could be (out of date)."""
         ex = self.renderer.executor
         slot = ex.wait_for_next_slot()
         acquired = self.swapchain.acquire(slot, capture=capture)
         if acquired is None:
-            return True  # out of date: recreated next frame
+            return False  # out of date: recreated next step
         ex.render_frame(acquired.target)
         host_ms = (time.perf_counter() - frame_start) * 1e3
         self.swapchain.present(acquired)

@@ -16,7 +16,7 @@ from __future__ import annotations
 import functools
 import logging
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Collection
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -235,7 +235,10 @@ class Panels:
         self._record("show")
         imgui.set_item_tooltip("any image of the plan, in the main view")
         if pick is not None and PICK_PASS in {p.name for p in plan.passes}:
-            changed = _draw_params(PICK_PASS, s.executor.pass_params(PICK_PASS))
+            # the source_* fields describe the picked image: set by the picker, not by hand
+            params = s.executor.pass_params(PICK_PASS)
+            source = [f for f in type(params).model_fields if f.startswith("source_")]
+            changed = _draw_params(PICK_PASS, params, hidden=source)
             if changed:
                 self._act(s.set_param, PICK_PASS, **changed)
 
@@ -371,11 +374,11 @@ class Panels:
             self.session.errors["ui"] = Message(text)
 
 
-def _draw_params(pass_name: str, params: Any) -> dict[str, Any]:
-    # room for labels like "source samples (recompiles)": ImGui's default leaves a third
+def _draw_params(pass_name: str, params: Any, hidden: Collection[str] = ()) -> dict[str, Any]:
+    # room for long labels ("... (recompiles)"): ImGui's default leaves a third
     imgui.push_item_width(-15 * imgui.get_font_size())
     try:
-        return draw_params(pass_name, params)
+        return draw_params(pass_name, params, hidden=hidden)
     finally:
         imgui.pop_item_width()
 

@@ -195,16 +195,20 @@ def _vector_spec(base: WidgetSpec, args: tuple[Any, ...]) -> WidgetSpec:
 
 
 def draw_params(pass_name: str, params: PassParams,
-                structural_names: Collection[str] = ()) -> dict[str, Any]:
+                structural_names: Collection[str] = (),
+                hidden: Collection[str] = ()) -> dict[str, Any]:
     """Draw ``params``' widgets in the current ImGui window; return {field: new value} for
     the fields the user changed this frame, validated (an invalid value is never returned).
-    ``structural_names`` marks more fields as recompiling, on top of the model's own."""
+    ``structural_names`` marks more fields as recompiling, on top of the model's own;
+    ``hidden`` fields are not drawn (values the application sets)."""
     from imgui_bundle import imgui
 
     raw: dict[str, Any] = {}
     imgui.push_id(pass_name)
     try:
         for spec in widgets_for(type(params)):
+            if spec.name in hidden:
+                continue
             if spec.name in structural_names and not spec.structural:
                 spec = _with(spec, structural=True, label=spec.label + STRUCTURAL_SUFFIX)
             changed, value = _DRAW[spec.kind](spec, getattr(params, spec.name))

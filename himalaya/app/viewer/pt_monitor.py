@@ -18,10 +18,11 @@ log = logging.getLogger("himalaya.viewer")
 
 @dataclass(frozen=True)
 class Accumulation:
-    """Which accumulation an image belongs to: a new one starts at every history reset."""
+    """Which accumulation an image belongs to: a new one starts at every history reset
+    and every rebuild (the executor's history epoch), and with every new executor."""
 
     executor: int
-    base: int
+    epoch: int
     samples: int
 
 
@@ -98,7 +99,7 @@ class PathTracingMonitor:
 
     def current(self) -> Accumulation:
         ex = self.renderer.executor
-        return Accumulation(id(ex), ex.frame - ex.history_frames, self.samples)
+        return Accumulation(id(ex), ex.history_epoch, self.samples)
 
     def denoised_texture(self) -> int | None:
         """The bindless index of the denoised image of the current accumulation, or None
@@ -106,7 +107,7 @@ class PathTracingMonitor:
         if self._image is None or self._shown is None or not self.show_denoised:
             return None
         now = self.current()
-        if (self._shown.executor, self._shown.base) != (now.executor, now.base):
+        if (self._shown.executor, self._shown.epoch) != (now.executor, now.epoch):
             return None
         return self._image.index
 
@@ -186,7 +187,7 @@ class PathTracingMonitor:
 
     def _show(self, tag: Accumulation, clean: np.ndarray) -> None:
         now = self.current()
-        if (tag.executor, tag.base) != (now.executor, now.base):
+        if (tag.executor, tag.epoch) != (now.executor, now.epoch):
             return  # the view moved on while OIDN worked
         pixels = self.renderer.to_display(clean)
         h, w = pixels.shape[:2]
@@ -200,4 +201,4 @@ class PathTracingMonitor:
 
 
 def _restarted(old: Accumulation, new: Accumulation) -> bool:
-    return (old.executor, old.base) != (new.executor, new.base) or new.samples < old.samples
+    return (old.executor, old.epoch) != (new.executor, new.epoch) or new.samples < old.samples

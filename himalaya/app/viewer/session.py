@@ -17,13 +17,14 @@ from typing import Any
 
 from pydantic import ValidationError
 
-from himalaya.app.viewer.compose import VIEWER_PASSES, Pick, compose, pick_for
+from himalaya.app.viewer.compose import PICK_PASS, VIEWER_PASSES, Pick, compose, pick_for
 from himalaya.graph.errors import GraphError
 from himalaya.rhi.shaders import ShaderCompileError
 
 log = logging.getLogger("himalaya.viewer")
 PIPELINES_ROOT = Path(__file__).resolve().parents[3] / "pipelines"
-FAILURES = (GraphError, ShaderCompileError, ValidationError, ValueError, KeyError)
+# OSError: the pipeline file was deleted or cannot be written
+FAILURES = (GraphError, ShaderCompileError, ValidationError, ValueError, KeyError, OSError)
 HISTORY = 120  # frames of timing history in the plot
 
 
@@ -164,7 +165,10 @@ class ViewerSession:
         except (KeyError, ValueError) as exc:
             self.errors["pick"] = Message(f"pick {resource}: {exc}")
             return False
-        if self._attempt(self.renderer.recompose, f"show {resource or 'output'}", "pick"):
+        # the previous image's view settings (a sample, a layer) do not carry over
+        if self._attempt(lambda: self.renderer.recompose(drop=(PICK_PASS,)),
+                         f"show {resource or 'output'}", "pick"):
+            self.errors.pop("params", None)
             return True
         self.composer.pick = old
         return False

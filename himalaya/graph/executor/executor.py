@@ -82,6 +82,8 @@ class Executor:
         self.camera = camera
         self._written_camera: Any = None
         self._history_base = 0  # frame since which histories accumulate
+        # counts history restarts (resets and rebuilds): names one accumulation
+        self.history_epoch = 0
         self.frame = 0  # frames since the last rebuild: the history is valid when > 0
         self.total_frames = 0
         self.rebuilds = 0
@@ -92,8 +94,7 @@ class Executor:
                 "upload")
             for i in range(FRAMES_IN_FLIGHT)
         ]
-        for i, h in enumerate(self._ubo):
-            ctx.descriptors.write_global(i, 0, h)
+        self._bind_globals()
         # what an unwired optional buffer slot reads: zeros (e.g. a light grid of no lights)
         self._default_buffer = ctx.resources.create_buffer(
             "graph.default_buffer", 256,
@@ -111,8 +112,8 @@ class Executor:
         self._timestamps: list[TimestampPool] = []
         self._last_ms: dict[str, float] = {}
         self._dynamic_cache: dict[tuple[int, Any], tuple[dict[str, PreparedPass], dict]] = {}
-        self._capture: Capture | None = None
-        self._capture_frame = -1
+        # screenshots being taken, by frame slot: read once that slot's frame is done
+        self._captures: dict[int, Capture] = {}
         self._captured: np.ndarray | None = None
         self.timing_interval = max(1, timing_interval)
         self._start = time.perf_counter()
@@ -142,9 +143,7 @@ class Executor:
         # Temporal parity restarts at every rebuild (see PhysicalResources._prime), so the
         # slot counts frames since the rebuild.
         slot = self.wait_for_next_slot()
-        if self._capture is not None and self._capture_frame == self.frame - FRAMES_IN_FLIGHT:
-            self._captured = self._capture.result()
-            self._capture = None
+        self._collect_capture(slot)
         self._collect_timings(slot)
         now = time.perf_counter() - self._start
         fd = self.frame_data
@@ -181,12 +180,18 @@ class Executor:
     def captured(self) -> np.ndarray | None:
         """The last frame rendered with ``PresentTarget(capture=True)``, as RGBA uint8;
         waits for it. None when no capture was asked for."""
-        if self._capture is not None:
+        if self._captures:
             self.wait_idle()
-            self._captured = self._capture.result()
-            self._capture = None
+            for slot in sorted(self._captures, key=lambda s: self._captures[s].frame):
+                self._collect_capture(slot)
         image, self._captured = self._captured, None
         return image
+
+    def _collect_capture(self, slot: int) -> None:
+        """Read the screenshot of the slot's last frame, which has finished."""
+        capture = self._captures.pop(slot, None)
+        if capture is not None:
+            self._captured = capture.result()
 
     def forget_imports(self) -> None:
         """Drop what was prepared for imported images (the swapchain was recreated)."""
@@ -223,6 +228,18 @@ class Executor:
         """Frames rendered since histories (path-tracing accumulation) last restarted."""
         return self.frame - self._history_base
 
+    def activate(self) -> None:
+        """Take the shared per-frame descriptor sets back (another executor, e.g. a
+        pipeline that failed to build in its place, pointed them elsewhere) and record
+        again: a recorded frame is invalid once a set it binds was written."""
+        self.wait_idle()
+        self._bind_globals()
+        self._record()
+
+    def _bind_globals(self) -> None:
+        for i, h in enumerate(self._ubo):
+            self.ctx.descriptors.write_global(i, 0, h)
+
     def rerecord(self) -> None:
         """Record the replayed command buffers again (pipelines were rebuilt in place,
         e.g. after a shader reload)."""
@@ -234,6 +251,7 @@ class Executor:
         """From the next frame on, history reads see no valid history (history_frames 0).
         The images keep their roles: only the count restarts."""
         self._history_base = self.frame
+        self.history_epoch += 1
 
     def _write_camera(self, fd: np.ndarray) -> None:
         c = self.camera
@@ -339,7 +357,6 @@ class Executor:
         self._imported = [r.name for r in plan.resources if r.kind == "imported"]
         self._dynamic_segments = [s for s in plan.segments if s.dynamic]
         dynamic = {p for seg in self._dynamic_segments for p in seg.passes}
-        self._dynamic_levels = {lv for seg in self._dynamic_segments for lv in seg.levels}
         self._present_segment = self._check_imports(plan, dynamic)
         default = ctx.resources.image(ctx.descriptors.bindless.defaults[BLACK])
         self._prepared = [{} for _ in range(FRAMES_IN_FLIGHT)]
@@ -373,23 +390,13 @@ class Executor:
         self._record()
         self.frame = 0
         self._history_base = 0
+        self.history_epoch += 1
         self.rebuilds += 1
         log.info("built plan %s: %d passes, %d barriers, %d resources", plan.pipeline,
                  len(plan.passes), len(plan.barriers), len(plan.resources))
 
     def _barrier_groups(self, *, dynamic: bool) -> dict[tuple[int, str, str], list]:
-        """The plan's barriers by (level, queue, before/after), for the levels recorded
-        once (``dynamic`` False) or every frame (True; the final level -1 goes with the
-        segment that presents)."""
-        groups: dict[tuple[int, str, str], list] = {}
-        for b in self._plan.barriers:
-            level_dynamic = (b.level in self._dynamic_levels if b.level >= 0
-                             else self._present_segment >= 0)
-            if level_dynamic != dynamic:
-                continue
-            where = "after" if b.kind == "release" else "before"
-            groups.setdefault((b.level, b.queue, where), []).append(b)
-        return groups
+        return barrier_groups(self._plan, dynamic=dynamic)
 
     def _check_imports(self, plan: Plan, dynamic: set[str]) -> int:
         """An imported image (the swapchain's) changes every frame, so only passes that
@@ -491,10 +498,8 @@ class Executor:
         prepared, batches = self._dynamic_cache[key]
         capture = None
         if target is not None and target.capture:
-            if self._capture is not None:
-                self._capture.result()  # an earlier, unread capture: drop it
-            capture = Capture(self.ctx, self.ctx.resources.image(target.image))
-            self._capture, self._capture_frame = capture, self.frame
+            capture = Capture(self.ctx, self.ctx.resources.image(target.image), self.frame)
+            self._captures[slot] = capture
         for seg in self._dynamic_segments:
             self._record_segment(seg, slot, prepared, batches, capture)
 
@@ -535,9 +540,8 @@ class Executor:
 
     def _teardown(self) -> None:
         self.wait_idle()
-        if self._capture is not None:
-            self._captured = self._capture.result()
-            self._capture = None
+        for slot in sorted(self._captures, key=lambda s: self._captures[s].frame):
+            self._collect_capture(slot)
         self.forget_imports()
         for per_parity in self._prepared:
             for prepared in per_parity.values():
@@ -552,3 +556,20 @@ class Executor:
         if self._phys is not None:
             self._phys.destroy()
             self._phys = None
+
+
+def barrier_groups(plan: Plan, *, dynamic: bool) -> dict[tuple[int, str, str], list]:
+    """The plan's barriers by (level, queue, before/after), for the segments recorded once
+    (``dynamic`` False) or every frame (True). A barrier goes with the segment that
+    records its (level, queue): another queue's work at a dynamic segment's level stays
+    replayed. The final level -1 (to PRESENT_SRC) goes with the presenting segment,
+    which records every frame."""
+    per_frame = {(lv, seg.queue) for seg in plan.segments if seg.dynamic for lv in seg.levels}
+    groups: dict[tuple[int, str, str], list] = {}
+    for b in plan.barriers:
+        level_dynamic = (b.level, b.queue) in per_frame if b.level >= 0 else plan.present
+        if level_dynamic != dynamic:
+            continue
+        where = "after" if b.kind == "release" else "before"
+        groups.setdefault((b.level, b.queue, where), []).append(b)
+    return groups

@@ -32,9 +32,10 @@ class PresentSync:
 class Capture:
     """A host-visible copy of an image taken at the end of a frame's rendering."""
 
-    def __init__(self, ctx: Context, image: Image) -> None:
+    def __init__(self, ctx: Context, image: Image, frame: int = 0) -> None:
         self.ctx = ctx
         self.image = image
+        self.frame = frame
         info = format_info(image.desc.format)
         self.shape = (image.desc.height, image.desc.width, info.channels)
         self.format = image.desc.format

@@ -2,10 +2,11 @@
 
 A resource name is one value per frame: the pass that creates it runs first, passes that
 update it (a slot that loads and writes) follow in file order, and every pass that reads
-it runs after all of them. Readers that need different layouts of one image are ordered
-in file order, since one image cannot be in two layouts at once. A read of ``.history``
-sees last frame's value and adds no edge within the frame, except between readers of
-that history which need different layouts.
+it runs after all of them. Readers that need different layouts of one image never share
+a level, since one image cannot be in two layouts at once: they keep the order the data
+gives them, else file order. A read of ``.history`` sees last frame's value and adds no
+edge within the frame, except between readers of that history which need different
+layouts. Passes recorded every frame run after all the others.
 """
 
 from __future__ import annotations
@@ -46,6 +47,7 @@ def build_dag(state: GraphState) -> nx.DiGraph:
         for u in n.uses:
             key = f"{u.resource}.history" if u.history else u.resource
             per_resource.setdefault(key, []).append((n, u))
+    layout_pairs: list[tuple[str, str, str]] = []
     for resource, pairs in per_resource.items():
         writers = [(n, u) for n, u in pairs if u.writes]
         writers.sort(key=lambda p: (not p[1].creates, p[0].index))
@@ -57,9 +59,21 @@ def build_dag(state: GraphState) -> nx.DiGraph:
             for r, _ in readers:
                 edge(last, r.name, "read-after-write", resource)
         readers.sort(key=lambda p: p[0].index)
-        for (a, ua), (b, ub) in itertools.pairwise(readers):
+        for (a, ua), (b, ub) in itertools.combinations(readers, 2):
             if use_layout(state, a, ua) != use_layout(state, b, ub):
-                edge(a.name, b.name, "layout order", resource)
+                layout_pairs.append((a.name, b.name, resource))
+    # Readers in different layouts must not share a level: the data order decides which
+    # goes first where it already relates them, file order where it does not.
+    for a, b, resource in layout_pairs:
+        if a != b and not nx.has_path(dag, b, a):
+            edge(a, b, "layout order", resource)
+    # A pass recorded every frame (the UI overlay) runs last, alone in its level, so that
+    # the passes it could have shared a level with stay recorded once.
+    dynamic = [n.name for n in active if n.cls.records_every_frame]
+    for d in dynamic:
+        for n in active:
+            if n.name not in dynamic and not nx.has_path(dag, d, n.name):
+                edge(n.name, d, "runs after every replayed pass", "")
     return dag
 
 
