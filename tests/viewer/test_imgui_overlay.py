@@ -4,6 +4,7 @@ the 1.92 texture protocol (create, update, destroy) and no GPU object left behin
 from __future__ import annotations
 
 import textwrap
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,6 +13,8 @@ from himalaya.graph.compiler import compile_plan
 from himalaya.graph.schema import parse_pipeline
 from himalaya.graph.state import CompileOptions
 from himalaya.passes.ui import imgui_overlay
+
+REPO = Path(__file__).resolve().parents[2]
 
 imgui = pytest.importorskip("imgui_bundle").imgui
 
@@ -226,3 +229,30 @@ def test_a_texture_too_large_for_the_staging_ring_has_its_own_buffer(vk_ctx, mon
         imgui_overlay.shutdown(ctx)
         imgui.destroy_context(context)
     assert ctx.resources.live_count() == live
+
+
+@pytest.mark.gpu
+@pytest.mark.parametrize("pick", [None, "checks"])
+def test_the_overlay_after_async_compute_matches_one_queue(vk_ctx, pick):
+    """The overlay's per-frame segment next to an async compute segment: barriers of the
+    other queue at its level stay replayed (on a device with a compute-only family)."""
+    from himalaya.app.viewer.compose import compose, pick_for
+    from himalaya.graph.executor import Executor
+    from himalaya.graph.schema import load_pipeline
+
+    if not vk_ctx.caps.async_compute:
+        pytest.skip("this device has no async compute queue (lavapipe has one family)")
+    user = load_pipeline(REPO / "pipelines" / "examples" / "async_overlap.yaml")
+    images = []
+    for async_compute in (False, True):
+        options = CompileOptions(viewport=(64, 64), async_compute=async_compute)
+        chosen = None
+        if pick is not None:
+            chosen = pick_for(compile_plan(compose(user, target_format="rgba8"), options), pick)
+        with Executor(vk_ctx, compose(user, target_format="rgba8", pick=chosen),
+                      options) as ex:
+            if async_compute:
+                assert "async_compute" in {s.queue for s in ex.plan.segments}
+            ex.render(4)
+            images.append(ex.readback())
+    np.testing.assert_array_equal(images[0], images[1])
