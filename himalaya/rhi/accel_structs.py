@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from himalaya.rhi import vk
+from himalaya.rhi.caps import extension_properties
 
 INDEX_SIZE = 4  # uint32 indices
 
@@ -51,12 +52,9 @@ class AccelLimits:
 
 
 def query_limits(physical_device: Any) -> AccelLimits:
-    props = vk.ffi.new("VkPhysicalDeviceAccelerationStructurePropertiesKHR*")
-    props.sType = vk.VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_ACCELERATION_STRUCTURE_PROPERTIES_KHR
-    p2 = vk.ffi.new("VkPhysicalDeviceProperties2*")
-    p2.sType = vk.VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2
-    p2.pNext = props
-    vk.lib.vkGetPhysicalDeviceProperties2(physical_device, p2)
+    props = extension_properties(
+        physical_device, "VkPhysicalDeviceAccelerationStructurePropertiesKHR",
+        vk.VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_ACCELERATION_STRUCTURE_PROPERTIES_KHR)
     return AccelLimits(
         scratch_alignment=max(1, props.minAccelerationStructureScratchOffsetAlignment),
         max_geometry_count=props.maxGeometryCount,

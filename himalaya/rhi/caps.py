@@ -25,6 +25,17 @@ def chain_struct(ctype: str, stype: int, chain: list[Any]) -> Any:
     return s
 
 
+def extension_properties(physical_device: Any, ctype: str, stype: int) -> Any:
+    """One properties struct of ``ctype``, filled through vkGetPhysicalDeviceProperties2."""
+    chain: list[Any] = []
+    props = chain_struct(ctype, stype, chain)
+    p2 = chain_struct(
+        "VkPhysicalDeviceProperties2", vk.VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2, chain
+    )
+    vk.lib.vkGetPhysicalDeviceProperties2(physical_device, p2)
+    return props
+
+
 @dataclass(frozen=True)
 class Caps:
     device_name: str

@@ -17,6 +17,7 @@ import numpy as np
 
 from himalaya.rhi import vk
 from himalaya.rhi.accel_structs import align_up
+from himalaya.rhi.caps import extension_properties
 from himalaya.rhi.transfer import upload_buffer
 
 if TYPE_CHECKING:
@@ -34,12 +35,9 @@ class SbtLimits:
 
 
 def query_sbt_limits(physical_device: Any) -> SbtLimits:
-    props = vk.ffi.new("VkPhysicalDeviceRayTracingPipelinePropertiesKHR*")
-    props.sType = vk.VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_RAY_TRACING_PIPELINE_PROPERTIES_KHR
-    p2 = vk.ffi.new("VkPhysicalDeviceProperties2*")
-    p2.sType = vk.VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2
-    p2.pNext = props
-    vk.lib.vkGetPhysicalDeviceProperties2(physical_device, p2)
+    props = extension_properties(
+        physical_device, "VkPhysicalDeviceRayTracingPipelinePropertiesKHR",
+        vk.VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_RAY_TRACING_PIPELINE_PROPERTIES_KHR)
     return SbtLimits(
         handle_size=props.shaderGroupHandleSize,
         handle_alignment=max(1, props.shaderGroupHandleAlignment),
