@@ -69,37 +69,7 @@ def readback_image(
     try:
         buf = ctx.resources.buffer(staging)
         sub = {"base_mip": mip, "mip_count": 1, "base_layer": layer, "layer_count": 1}
-        before = BarrierBatch(
-            images=[
-                ImageBarrier(
-                    image.vk,
-                    image.aspect,
-                    _ANY_STAGE,
-                    "MEMORY_WRITE",
-                    "COPY",
-                    "TRANSFER_READ",
-                    layout,
-                    "TRANSFER_SRC_OPTIMAL",
-                    **sub,
-                )
-            ]
-        )
-        after = BarrierBatch(
-            images=[
-                ImageBarrier(
-                    image.vk,
-                    image.aspect,
-                    "COPY",
-                    "TRANSFER_READ",
-                    _ANY_STAGE,
-                    _ANY_READ_WRITE,
-                    "TRANSFER_SRC_OPTIMAL",
-                    layout,
-                    **sub,
-                )
-            ],
-            buffers=[BufferBarrier(buf.vk, "COPY", "TRANSFER_WRITE", "HOST", "HOST_READ")],
-        )
+        before, after = readback_barriers(image, layout, buf, sub)
         region = _copy_region(image, mip, layer, 1, 0)
 
         def record(cmd: Any) -> None:
@@ -140,11 +110,30 @@ def _staging_bytes(
 
 
 
-def _upload_barriers(
-    image: Any, final_layout: str, sub: dict[str, int]
+def readback_barriers(
+    image: Any, layout: str, buffer: Buffer, sub: dict[str, int] | None = None
+) -> tuple[BarrierBatch, BarrierBatch]:
+    """From ``layout`` into TRANSFER_SRC_OPTIMAL before a copy into ``buffer``, and back
+    after it, with the copy made visible to the host; for the subresources ``sub`` names
+    (default: all). The far sides are conservative: the callers' uses are unknown."""
+    sub = sub or {}
+    before = BarrierBatch(images=[ImageBarrier(
+        image.vk, image.aspect, _ANY_STAGE, "MEMORY_WRITE", "COPY", "TRANSFER_READ",
+        layout, "TRANSFER_SRC_OPTIMAL", **sub)])
+    after = BarrierBatch(
+        images=[ImageBarrier(
+            image.vk, image.aspect, "COPY", "TRANSFER_READ", _ANY_STAGE, _ANY_READ_WRITE,
+            "TRANSFER_SRC_OPTIMAL", layout, **sub)],
+        buffers=[BufferBarrier(buffer.vk, "COPY", "TRANSFER_WRITE", "HOST", "HOST_READ")])
+    return before, after
+
+
+def upload_barriers(
+    image: Any, final_layout: str, sub: dict[str, int] | None = None
 ) -> tuple[BarrierBatch, BarrierBatch]:
     """Into TRANSFER_DST_OPTIMAL (contents discarded) before a copy, and out to
-    ``final_layout`` after it, for the subresources ``sub`` names."""
+    ``final_layout`` after it, for the subresources ``sub`` names (default: all)."""
+    sub = sub or {}
     before = BarrierBatch(images=[ImageBarrier(
         image.vk, image.aspect, _ANY_STAGE, "MEMORY_WRITE", "COPY", "TRANSFER_WRITE",
         "UNDEFINED", "TRANSFER_DST_OPTIMAL", **sub)])
@@ -186,7 +175,7 @@ def upload_image(
     buffer, offset, temp = _staging_bytes(ctx, data, image.name)
     try:
         sub = {"base_mip": mip, "mip_count": 1, "base_layer": layer, "layer_count": layers}
-        before, after = _upload_barriers(image, final_layout, sub)
+        before, after = upload_barriers(image, final_layout, sub)
         region = _copy_region(image, mip, layer, layers, offset)
 
         def record(cmd: Any) -> None:
@@ -369,7 +358,7 @@ def upload_mips(
     buffer, base, temp = _staging_bytes(ctx, packed, image.name)
     try:
         sub = {"base_mip": 0, "mip_count": len(levels), "base_layer": layer, "layer_count": 1}
-        before, after = _upload_barriers(image, final_layout, sub)
+        before, after = upload_barriers(image, final_layout, sub)
         regions = vk.ffi.new("VkBufferImageCopy[]", len(levels))
         for mip, start in enumerate(offsets):
             one = _copy_region(image, mip, layer, 1, base + start)

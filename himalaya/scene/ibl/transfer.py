@@ -1,9 +1,8 @@
 """Whole-image uploads and readbacks: every mip and layer in one copy and one submission.
 
 The RHI's ``upload_image``/``readback_image`` move one mip of one layer per submission;
-a baked IBL has ~100 such subresources, so the cache moves each image in one go. Far-side
-synchronization is conservative (ALL_COMMANDS, memory read/write) as in the RHI, since
-the callers' previous and next uses are unknown.
+a baked IBL has ~100 such subresources, so the cache moves each image in one go, with
+the RHI's barriers for such copies.
 """
 
 from __future__ import annotations
@@ -14,10 +13,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from himalaya.rhi import vk
-from himalaya.rhi.barriers import BarrierBatch, BufferBarrier, ImageBarrier
 from himalaya.rhi.formats import format_info
 from himalaya.rhi.handles import ImageHandle
 from himalaya.rhi.resources import Image
+from himalaya.rhi.transfer import readback_barriers, upload_barriers
 
 if TYPE_CHECKING:
     from himalaya.rhi.context import Context
@@ -66,17 +65,7 @@ def read_image(ctx: Context, handle: ImageHandle, layout: str) -> list[np.ndarra
     )
     try:
         buf = ctx.resources.buffer(staging)
-        before = BarrierBatch(images=[ImageBarrier(
-            image.vk, image.aspect, "ALL_COMMANDS", "MEMORY_WRITE", "COPY", "TRANSFER_READ",
-            layout, "TRANSFER_SRC_OPTIMAL",
-        )])
-        after = BarrierBatch(
-            images=[ImageBarrier(
-                image.vk, image.aspect, "COPY", "TRANSFER_READ", "ALL_COMMANDS",
-                ("MEMORY_READ", "MEMORY_WRITE"), "TRANSFER_SRC_OPTIMAL", layout,
-            )],
-            buffers=[BufferBarrier(buf.vk, "COPY", "TRANSFER_WRITE", "HOST", "HOST_READ")],
-        )
+        before, after = readback_barriers(image, layout, buf)
 
         def record(cmd: Any) -> None:
             before.record(cmd)
@@ -123,14 +112,7 @@ def write_image(
         for (offset, nbytes), array in zip(spans, mips, strict=True):
             data = np.ascontiguousarray(array, dtype=dtype)
             buf.mapped[offset:offset + nbytes] = data.reshape(-1).view(np.uint8)
-        before = BarrierBatch(images=[ImageBarrier(
-            image.vk, image.aspect, "ALL_COMMANDS", "MEMORY_WRITE", "COPY", "TRANSFER_WRITE",
-            "UNDEFINED", "TRANSFER_DST_OPTIMAL",
-        )])
-        after = BarrierBatch(images=[ImageBarrier(
-            image.vk, image.aspect, "COPY", "TRANSFER_WRITE", "ALL_COMMANDS",
-            ("MEMORY_READ", "MEMORY_WRITE"), "TRANSFER_DST_OPTIMAL", final_layout,
-        )])
+        before, after = upload_barriers(image, final_layout)
 
         def record(cmd: Any) -> None:
             before.record(cmd)
