@@ -150,16 +150,24 @@ class Renderer:
                 return p
         return None
 
-    def path_tracing_notes(self, samples: int) -> list[str]:
-        """What a user must know about a path-traced result: rejected samples, a clamp."""
+    def rejected_samples(self, samples: int) -> int:
+        """NaN/Inf samples the path tracer rejected over ``samples`` samples per pixel
+        (reads its radiance back: waits for the GPU)."""
         from himalaya.app.pt_output import rejected_samples
 
         pt = self.path_tracer()
         if pt is None:
-            return []
+            raise UsageError(f"{self.plan.file} has no path-tracing pass")
         radiance = self.executor.readback(self._slot_resource(pt, "radiance"))
+        return rejected_samples(radiance, samples)
+
+    def path_tracing_notes(self, samples: int) -> list[str]:
+        """What a user must know about a path-traced result: rejected samples, a clamp."""
+        pt = self.path_tracer()
+        if pt is None:
+            return []
         notes = [f"path tracer: {samples} samples per pixel, "
-                 f"{rejected_samples(radiance, samples)} NaN/Inf samples rejected"]
+                 f"{self.rejected_samples(samples)} NaN/Inf samples rejected"]
         clamp = self.executor.params_of(pt.name).get("clamp", 0.0)
         if clamp:
             notes.append(f"path tracer: samples clamped to {clamp} (biased: not a reference)")

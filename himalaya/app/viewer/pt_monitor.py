@@ -82,20 +82,21 @@ class PathTracingMonitor:
     @property
     def samples(self) -> int:
         """Samples per pixel in the accumulation (it stops at the pass's target_samples)."""
-        pt = self.renderer.path_tracer()
-        if pt is None:
+        if not self.active:
             return 0
-        ex = self.renderer.executor
-        target = int(ex.params_of(pt.name).get("target_samples", 0))
-        n = int(ex.history_frames)
+        target, n = self.target, int(self.renderer.executor.history_frames)
         return min(n, target) if target else n
 
     @property
     def target(self) -> int:
+        """The pass's target_samples (0: none)."""
+        return int(self._param("target_samples", 0))
+
+    def _param(self, name: str, default: Any) -> Any:
         pt = self.renderer.path_tracer()
         if pt is None:
-            return 0
-        return int(self.renderer.executor.params_of(pt.name).get("target_samples", 0))
+            return default
+        return self.renderer.executor.params_of(pt.name).get(name, default)
 
     def current(self) -> Accumulation:
         ex = self.renderer.executor
@@ -165,13 +166,8 @@ class PathTracingMonitor:
     # -- internals --------------------------------------------------------------------------
 
     def _check(self, now: Accumulation) -> None:
-        from himalaya.app.pt_output import rejected_samples
-
-        r = self.renderer
-        pt = r.path_tracer()
-        radiance = r.executor.readback(r._slot_resource(pt, "radiance"))
-        self.rejected = rejected_samples(radiance, now.samples)
-        self.clamp = float(r.executor.params_of(pt.name).get("clamp", 0.0))
+        self.rejected = self.renderer.rejected_samples(now.samples)
+        self.clamp = float(self._param("clamp", 0.0))
         self._checked = now
 
     def _collect(self) -> None:

@@ -19,13 +19,14 @@ from pydantic import ValidationError
 
 from himalaya.app.viewer.compose import PICK_PASS, VIEWER_PASSES, Pick, compose, pick_for
 from himalaya.graph.errors import GraphError
-from himalaya.rhi.shaders import ShaderCompileError
+from himalaya.rhi.shaders import STAGES, ShaderCompileError
 
 log = logging.getLogger("himalaya.viewer")
 PIPELINES_ROOT = Path(__file__).resolve().parents[3] / "pipelines"
 # OSError: the pipeline file was deleted or cannot be written
 FAILURES = (GraphError, ShaderCompileError, ValidationError, ValueError, KeyError, OSError)
 HISTORY = 120  # frames of timing history in the plot
+SHADER_SUFFIXES = frozenset({*STAGES, ".glsl"})  # stage sources and their includes
 
 
 @dataclass
@@ -218,6 +219,3 @@ class ViewerSession:
         self.errors.pop(topic, None)
         return True
 
-
-SHADER_SUFFIXES = frozenset({".glsl", ".vert", ".frag", ".comp", ".rgen", ".rmiss", ".rchit",
-                             ".rahit", ".rint", ".rcall"})

@@ -182,8 +182,7 @@ class Executor:
         waits for it. None when no capture was asked for."""
         if self._captures:
             self.wait_idle()
-            for slot in sorted(self._captures, key=lambda s: self._captures[s].frame):
-                self._collect_capture(slot)
+            self._collect_all_captures()
         image, self._captured = self._captured, None
         return image
 
@@ -192,6 +191,11 @@ class Executor:
         capture = self._captures.pop(slot, None)
         if capture is not None:
             self._captured = capture.result()
+
+    def _collect_all_captures(self) -> None:
+        """Read every pending screenshot, oldest first (after a wait for the device)."""
+        for slot in sorted(self._captures, key=lambda s: self._captures[s].frame):
+            self._collect_capture(slot)
 
     def forget_imports(self) -> None:
         """Drop what was prepared for imported images (the swapchain was recreated)."""
@@ -540,8 +544,7 @@ class Executor:
 
     def _teardown(self) -> None:
         self.wait_idle()
-        for slot in sorted(self._captures, key=lambda s: self._captures[s].frame):
-            self._collect_capture(slot)
+        self._collect_all_captures()
         self.forget_imports()
         for per_parity in self._prepared:
             for prepared in per_parity.values():
