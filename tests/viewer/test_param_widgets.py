@@ -17,11 +17,10 @@ from himalaya.app.viewer.param_widgets import (
     WidgetSpec,
     draw_params,
     from_widget,
-    save_params_to_yaml,
     validated_changes,
     widgets_for,
-    yaml_params,
 )
+from himalaya.app.viewer.param_yaml import save_params_to_yaml, yaml_params
 from himalaya.graph.pass_api import PassParams, knob, structural
 from himalaya.graph.registry import REGISTRY
 from himalaya.graph.schema import load_pipeline

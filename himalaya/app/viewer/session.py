@@ -132,7 +132,7 @@ class ViewerSession:
 
     def reset_params(self, pass_name: str) -> bool:
         """Back to what the pipeline file says (and the model's defaults elsewhere)."""
-        from himalaya.app.viewer.param_widgets import yaml_params
+        from himalaya.app.viewer.param_yaml import yaml_params
 
         def reset() -> None:
             ex = self.executor
@@ -147,7 +147,7 @@ class ViewerSession:
 
     def save_params(self, pass_name: str) -> bool:
         """Write the pass's current values into the pipeline file."""
-        from himalaya.app.viewer.param_widgets import save_params_to_yaml
+        from himalaya.app.viewer.param_yaml import save_params_to_yaml
 
         values = self.executor.params_of(pass_name)
         ok = self._attempt(lambda: save_params_to_yaml(self.pipeline_file, pass_name, values),
