@@ -141,7 +141,7 @@ def _demo_ui(size: tuple[int, int]) -> Iterator[tuple[Callable, Callable[[], Non
     from imgui_bundle import imgui
 
     from himalaya.app.viewer.compose import compose
-    from himalaya.passes.ui.imgui_overlay import configure_io
+    from himalaya.passes.ui.imgui_backend import configure_io
 
     context = imgui.create_context()
     io = imgui.get_io()
@@ -179,7 +179,7 @@ def run(args: argparse.Namespace) -> int:
             scene, args.pipeline, size=args.size, env=env, camera=args.camera,
             overrides=parse_overrides(args.overrides), compose=compose))
         if args.ui:
-            from himalaya.passes.ui.imgui_overlay import shutdown
+            from himalaya.passes.ui.imgui_backend import shutdown
 
             stack.callback(shutdown, r.ctx)  # the overlay's textures, before the context
         result = bench_frame(r, args.frames, args.warmup, before_frame)

@@ -12,7 +12,7 @@ import pytest
 from himalaya.graph.compiler import compile_plan
 from himalaya.graph.schema import parse_pipeline
 from himalaya.graph.state import CompileOptions
-from himalaya.passes.ui import imgui_overlay
+from himalaya.passes.ui import imgui_backend, imgui_overlay
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -137,10 +137,10 @@ def test_draws_imgui_and_follows_the_texture_protocol(vk_ctx):
     try:
         io = imgui.get_io()
         io.set_ini_filename(None)
-        imgui_overlay.configure_io(io, ctx)
+        imgui_backend.configure_io(io, ctx)
         assert io.backend_flags & imgui.BackendFlags_.renderer_has_textures
         assert io.backend_flags & imgui.BackendFlags_.renderer_has_vtx_offset
-        backend = imgui_overlay.backend(ctx)
+        backend = imgui_backend.backend(ctx)
         with executor(ctx) as ex:
             # a context between new_frame() and render() has no draw data: background only
             imgui.get_io().display_size = SIZE
@@ -199,13 +199,13 @@ def test_draws_imgui_and_follows_the_texture_protocol(vk_ctx):
             assert ctx.descriptors.bindless.texture_count == bindless + 1
             _check_window(rgba(ex.readback(), "bgra8"), ex.readback("ldr"))
             font = grown[0]
-        imgui_overlay.shutdown(ctx)
+        imgui_backend.shutdown(ctx)
         # ImGui keeps the pixels, so it would ask for the texture again (SetStatus turns
         # Destroyed into WantCreate)
         assert font.tex_id == 0 and font.status == imgui.ImTextureStatus.want_create
     finally:
         imgui.destroy_context(context)
-        imgui_overlay.shutdown(ctx)  # safe twice
+        imgui_backend.shutdown(ctx)  # safe twice
     assert ctx.resources.live_count() == live
     assert ctx.descriptors.bindless.texture_count == bindless
 
@@ -219,14 +219,14 @@ def test_a_texture_too_large_for_the_staging_ring_has_its_own_buffer(vk_ctx, mon
     try:
         io = imgui.get_io()
         io.set_ini_filename(None)
-        imgui_overlay.configure_io(io)
+        imgui_backend.configure_io(io)
         with executor(ctx, "rgba8") as ex:
             for _ in range(3):  # the staging buffer goes once the next frame records
                 _ui_frame("Himalaya 123")
                 ex.render_frame()
             _check_window(ex.readback(), ex.readback("ldr"))
     finally:
-        imgui_overlay.shutdown(ctx)
+        imgui_backend.shutdown(ctx)
         imgui.destroy_context(context)
     assert ctx.resources.live_count() == live
 

@@ -47,7 +47,7 @@ class Viewer:
         from himalaya.app.viewer.panels import Panels, ViewerStatus
         from himalaya.app.viewer.pt_monitor import PathTracingMonitor
         from himalaya.app.viewer.session import PIPELINES_ROOT, Composer, ViewerSession
-        from himalaya.passes.ui.imgui_overlay import configure_io
+        from himalaya.passes.ui.imgui_backend import configure_io
         from himalaya.rhi.context import Context
         from himalaya.rhi.swapchain import Swapchain
 
@@ -259,7 +259,7 @@ class Viewer:
     def _shutdown_imgui(self) -> None:
         from imgui_bundle import imgui
 
-        from himalaya.passes.ui.imgui_overlay import shutdown
+        from himalaya.passes.ui.imgui_backend import shutdown
 
         self.ctx.wait_idle()
         shutdown(self.ctx)
