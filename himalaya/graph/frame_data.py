@@ -7,6 +7,8 @@ so a matrix M in the usual row-by-column notation is stored as ``M.T``.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from himalaya.rhi.structs import struct_dtype
@@ -60,3 +62,15 @@ def default_frame_data() -> np.ndarray:
     data["env_intensity"] = 1.0
     data["exposure"] = 1.0
     return data
+
+
+def write_camera(fd: np.ndarray, camera: Any) -> None:
+    """A himalaya.scene.camera.View into a GlobalUBO record (GLSL wants the transposes)."""
+    fd["view"] = camera.view.T
+    fd["proj"] = camera.proj.T
+    fd["view_proj"] = camera.view_proj.T
+    fd["inv_view"] = camera.inv_view.T
+    fd["inv_proj"] = camera.inv_proj.T
+    fd["camera_position"] = (*camera.position, 1.0)
+    fd["camera_near"] = camera.near
+    fd["camera_far"] = camera.far or 0.0

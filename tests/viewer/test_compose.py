@@ -17,7 +17,7 @@ from himalaya.app.viewer.compose import (
     pick_for,
 )
 from himalaya.graph.compiler import compile_plan
-from himalaya.graph.executor.executor import barrier_groups
+from himalaya.graph.executor.present import barrier_groups
 from himalaya.graph.schema import load_pipeline
 from himalaya.graph.state import CompileOptions
 

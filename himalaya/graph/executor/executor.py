@@ -27,9 +27,17 @@ from himalaya.graph.executor.prepared import (
     prepare_pass,
     push_kinds,
 )
-from himalaya.graph.executor.present import Capture, PresentSync, PresentTarget
+from himalaya.graph.executor.present import (
+    Capture,
+    Captures,
+    PresentSync,
+    PresentTarget,
+    barrier_groups,
+    present_segments,
+    presented_layout,
+)
 from himalaya.graph.executor.submit import FrameSubmitter
-from himalaya.graph.frame_data import GLOBAL_UBO, default_frame_data
+from himalaya.graph.frame_data import GLOBAL_UBO, default_frame_data, write_camera
 from himalaya.graph.pass_api import Pass
 from himalaya.graph.plan import Plan
 from himalaya.graph.recording import FrameUpdate
@@ -113,8 +121,7 @@ class Executor:
         self._last_ms: dict[str, float] = {}
         self._dynamic_cache: dict[tuple[int, Any], tuple[dict[str, PreparedPass], dict]] = {}
         # screenshots being taken, by frame slot: read once that slot's frame is done
-        self._captures: dict[int, Capture] = {}
-        self._captured: np.ndarray | None = None
+        self._captures = Captures(ctx)
         self.timing_interval = max(1, timing_interval)
         self._start = time.perf_counter()
         try:
@@ -143,7 +150,7 @@ class Executor:
         # Temporal parity restarts at every rebuild (see PhysicalResources._prime), so the
         # slot counts frames since the rebuild.
         slot = self.wait_for_next_slot()
-        self._collect_capture(slot)
+        self._captures.collect(slot)
         self._collect_timings(slot)
         now = time.perf_counter() - self._start
         fd = self.frame_data
@@ -153,7 +160,7 @@ class Executor:
         fd["frame"] = self.total_frames
         fd["history_frames"] = self.frame - self._history_base
         if self.camera is not None and self.camera is not self._written_camera:
-            self._write_camera(fd)
+            write_camera(fd, self.camera)
             self._written_camera = self.camera
         update = FrameUpdate(fd, self.camera, self.scene, self._plan.viewport)
         for instance in self._passes.values():
@@ -180,22 +187,10 @@ class Executor:
     def captured(self) -> np.ndarray | None:
         """The last frame rendered with ``PresentTarget(capture=True)``, as RGBA uint8;
         waits for it. None when no capture was asked for."""
-        if self._captures:
+        if self._captures.pending:
             self.wait_idle()
-            self._collect_all_captures()
-        image, self._captured = self._captured, None
-        return image
-
-    def _collect_capture(self, slot: int) -> None:
-        """Read the screenshot of the slot's last frame, which has finished."""
-        capture = self._captures.pop(slot, None)
-        if capture is not None:
-            self._captured = capture.result()
-
-    def _collect_all_captures(self) -> None:
-        """Read every pending screenshot, oldest first (after a wait for the device)."""
-        for slot in sorted(self._captures, key=lambda s: self._captures[s].frame):
-            self._collect_capture(slot)
+            self._captures.collect_all()
+        return self._captures.take()
 
     def forget_imports(self) -> None:
         """Drop what was prepared for imported images (the swapchain was recreated)."""
@@ -256,17 +251,6 @@ class Executor:
         The images keep their roles: only the count restarts."""
         self._history_base = self.frame
         self.history_epoch += 1
-
-    def _write_camera(self, fd: np.ndarray) -> None:
-        c = self.camera
-        fd["view"] = c.view.T
-        fd["proj"] = c.proj.T
-        fd["view_proj"] = c.view_proj.T
-        fd["inv_view"] = c.inv_view.T
-        fd["inv_proj"] = c.inv_proj.T
-        fd["camera_position"] = (*c.position, 1.0)
-        fd["camera_near"] = c.near
-        fd["camera_far"] = c.far or 0.0
 
     def wait_idle(self) -> None:
         if self._submitter is not None:
@@ -361,7 +345,8 @@ class Executor:
         self._imported = [r.name for r in plan.resources if r.kind == "imported"]
         self._dynamic_segments = [s for s in plan.segments if s.dynamic]
         dynamic = {p for seg in self._dynamic_segments for p in seg.passes}
-        self._present_segment = self._check_imports(plan, dynamic)
+        self._acquire_segment, self._present_segment = present_segments(
+            plan, dynamic, self.doc.file)
         default = ctx.resources.image(ctx.descriptors.bindless.defaults[BLACK])
         self._prepared = [{} for _ in range(FRAMES_IN_FLIGHT)]
         passes: dict[str, Pass] = {}
@@ -386,7 +371,7 @@ class Executor:
         self._passes = passes
         self._batches = {}
         for parity in range(FRAMES_IN_FLIGHT):
-            for key, items in self._barrier_groups(dynamic=False).items():
+            for key, items in barrier_groups(plan, dynamic=False).items():
                 self._batches[(*key, parity)] = barrier_batch(ctx, items, self._phys, parity)
         self._timestamps = [TimestampPool(ctx, 2 * max(1, len(plan.passes)))
                             for _ in range(FRAMES_IN_FLIGHT)]
@@ -398,31 +383,6 @@ class Executor:
         self.rebuilds += 1
         log.info("built plan %s: %d passes, %d barriers, %d resources", plan.pipeline,
                  len(plan.passes), len(plan.barriers), len(plan.resources))
-
-    def _barrier_groups(self, *, dynamic: bool) -> dict[tuple[int, str, str], list]:
-        return barrier_groups(self._plan, dynamic=dynamic)
-
-    def _check_imports(self, plan: Plan, dynamic: set[str]) -> int:
-        """An imported image (the swapchain's) changes every frame, so only passes that
-        record every frame may touch it. Its final barrier (to PRESENT_SRC) and the
-        "rendered" semaphore go with the segment of its last use. Returns that segment's
-        index, or -1 when nothing is imported."""
-        if not self._imported:
-            return -1
-        users = set()
-        for p in plan.passes:
-            for s in p.slots:
-                if s.resource in self._imported:
-                    if p.name not in dynamic:
-                        raise GraphError(
-                            f"pass '{p.name}' uses the imported image '{s.resource}', but "
-                            "its type does not record every frame (records_every_frame); "
-                            "end the presented pipeline with such a pass (e.g. "
-                            "imgui_overlay)", file=self.doc.file)
-                    users.add(p.name)
-        using = [seg.index for seg in plan.segments if users & set(seg.passes)]
-        self._acquire_segment = min(using)
-        return max(using)
 
     def _check_device_limits(self, plan: Plan) -> None:
         supported = self.ctx.caps.msaa_sample_counts
@@ -464,16 +424,9 @@ class Executor:
             self._batch(batches, cmd, level, seg.queue, "after", slot)
         if seg.index == self._present_segment:
             if capture is not None:
-                capture.record(cmd, self._presented_layout())
+                capture.record(cmd, presented_layout(self._plan))
             self._batch(batches, cmd, -1, "graphics", "before", slot)
         self._submitter.end(seg.index, slot)
-
-    def _presented_layout(self) -> str:
-        """The layout the presented image is in before its transition to PRESENT_SRC."""
-        name = self._imported[0]
-        b = next(b for b in self._plan.barriers if b.level == -1 and b.resource == name)
-        assert b.old_layout is not None
-        return b.old_layout
 
     def _record_dynamic(self, slot: int, target: PresentTarget | None) -> None:
         """Record the segments whose passes change every frame, for this frame's
@@ -497,13 +450,13 @@ class Executor:
                         self.ctx.resources.buffer(self._default_buffer),
                         manual_rendering=node.cls.manual_rendering)
             batches = {(*k, slot): barrier_batch(self.ctx, items, self._phys, slot)
-                       for k, items in self._barrier_groups(dynamic=True).items()}
+                       for k, items in barrier_groups(self._plan, dynamic=True).items()}
             self._dynamic_cache[key] = (prepared, batches)
         prepared, batches = self._dynamic_cache[key]
         capture = None
         if target is not None and target.capture:
-            capture = Capture(self.ctx, self.ctx.resources.image(target.image), self.frame)
-            self._captures[slot] = capture
+            capture = self._captures.start(self.ctx.resources.image(target.image), slot,
+                                           self.frame)
         for seg in self._dynamic_segments:
             self._record_segment(seg, slot, prepared, batches, capture)
 
@@ -544,7 +497,7 @@ class Executor:
 
     def _teardown(self) -> None:
         self.wait_idle()
-        self._collect_all_captures()
+        self._captures.collect_all()
         self.forget_imports()
         for per_parity in self._prepared:
             for prepared in per_parity.values():
@@ -560,19 +513,3 @@ class Executor:
             self._phys.destroy()
             self._phys = None
 
-
-def barrier_groups(plan: Plan, *, dynamic: bool) -> dict[tuple[int, str, str], list]:
-    """The plan's barriers by (level, queue, before/after), for the segments recorded once
-    (``dynamic`` False) or every frame (True). A barrier goes with the segment that
-    records its (level, queue): another queue's work at a dynamic segment's level stays
-    replayed. The final level -1 (to PRESENT_SRC) goes with the presenting segment,
-    which records every frame."""
-    per_frame = {(lv, seg.queue) for seg in plan.segments if seg.dynamic for lv in seg.levels}
-    groups: dict[tuple[int, str, str], list] = {}
-    for b in plan.barriers:
-        level_dynamic = (b.level, b.queue) in per_frame if b.level >= 0 else plan.present
-        if level_dynamic != dynamic:
-            continue
-        where = "after" if b.kind == "release" else "before"
-        groups.setdefault((b.level, b.queue, where), []).append(b)
-    return groups

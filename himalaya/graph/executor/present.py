@@ -1,5 +1,6 @@
-"""Frames that end on a swapchain image: the submitter's semaphores and the screenshot
-copy recorded just before the image is presented."""
+"""Frames with passes recorded every frame, and frames that end on a swapchain image:
+which segment records which barriers, where the semaphores go, and the screenshot copy
+recorded just before the image is presented."""
 
 from __future__ import annotations
 
@@ -8,6 +9,8 @@ from typing import Any
 
 import numpy as np
 
+from himalaya.graph.errors import GraphError
+from himalaya.graph.plan import Plan
 from himalaya.rhi import vk
 from himalaya.rhi.barriers import BarrierBatch, BufferBarrier, ImageBarrier
 from himalaya.rhi.context import Context
@@ -16,7 +19,8 @@ from himalaya.rhi.handles import BufferHandle
 from himalaya.rhi.resources import Image
 from himalaya.rhi.swapchain import PresentTarget
 
-__all__ = ["Capture", "PresentSync", "PresentTarget"]
+__all__ = ["Capture", "Captures", "PresentSync", "PresentTarget", "barrier_groups",
+           "present_segments", "presented_layout"]
 
 
 @dataclass(frozen=True)
@@ -77,3 +81,84 @@ class Capture:
         if self.format.startswith("bgra"):
             pixels = pixels[..., [2, 1, 0, 3]]
         return pixels
+
+
+class Captures:
+    """Screenshots in flight, one per frame slot, each read once its slot's frame is done;
+    the newest read one waits in ``take``."""
+
+    def __init__(self, ctx: Context) -> None:
+        self.ctx = ctx
+        self._by_slot: dict[int, Capture] = {}
+        self._image: np.ndarray | None = None
+
+    @property
+    def pending(self) -> bool:
+        return bool(self._by_slot)
+
+    def start(self, image: Image, slot: int, frame: int) -> Capture:
+        """A screenshot of ``image`` at the end of ``frame``, rendered in ``slot``."""
+        capture = self._by_slot[slot] = Capture(self.ctx, image, frame)
+        return capture
+
+    def collect(self, slot: int) -> None:
+        """Read the slot's screenshot; its frame has finished."""
+        capture = self._by_slot.pop(slot, None)
+        if capture is not None:
+            self._image = capture.result()
+
+    def collect_all(self) -> None:
+        """Read every pending screenshot, oldest first (the device is idle)."""
+        for slot in sorted(self._by_slot, key=lambda s: self._by_slot[s].frame):
+            self.collect(slot)
+
+    def take(self) -> np.ndarray | None:
+        image, self._image = self._image, None
+        return image
+
+
+def barrier_groups(plan: Plan, *, dynamic: bool) -> dict[tuple[int, str, str], list]:
+    """The plan's barriers by (level, queue, before/after), for the segments recorded once
+    (``dynamic`` False) or every frame (True). A barrier goes with the segment that
+    records its (level, queue): another queue's work at a dynamic segment's level stays
+    replayed. The final level -1 (to PRESENT_SRC) goes with the presenting segment,
+    which records every frame."""
+    per_frame = {(lv, seg.queue) for seg in plan.segments if seg.dynamic for lv in seg.levels}
+    groups: dict[tuple[int, str, str], list] = {}
+    for b in plan.barriers:
+        level_dynamic = (b.level, b.queue) in per_frame if b.level >= 0 else plan.present
+        if level_dynamic != dynamic:
+            continue
+        where = "after" if b.kind == "release" else "before"
+        groups.setdefault((b.level, b.queue, where), []).append(b)
+    return groups
+
+
+def present_segments(plan: Plan, dynamic: set[str], file: str) -> tuple[int, int]:
+    """The segments of the imported image's first and last use: the first waits for the
+    acquire semaphore, the last records the transition to PRESENT_SRC and signals the
+    "rendered" semaphore. (-1, -1) when nothing is imported. An imported image changes
+    every frame, so only passes that record every frame may touch it."""
+    imported = {r.name for r in plan.resources if r.kind == "imported"}
+    if not imported:
+        return -1, -1
+    users = set()
+    for p in plan.passes:
+        for s in p.slots:
+            if s.resource in imported:
+                if p.name not in dynamic:
+                    raise GraphError(
+                        f"pass '{p.name}' uses the imported image '{s.resource}', but its "
+                        "type does not record every frame (records_every_frame); end the "
+                        "presented pipeline with such a pass (e.g. imgui_overlay)",
+                        file=file)
+                users.add(p.name)
+    using = [seg.index for seg in plan.segments if users & set(seg.passes)]
+    return min(using), max(using)
+
+
+def presented_layout(plan: Plan) -> str:
+    """The layout the presented image is in before its transition to PRESENT_SRC."""
+    b = next(b for b in plan.barriers if b.level == -1)
+    assert b.old_layout is not None
+    return b.old_layout
