@@ -369,6 +369,7 @@ class Executor:
                     ctx.resources.buffer(self._default_buffer),
                     manual_rendering=node.cls.manual_rendering)
         self._passes = passes
+        self._order = {p.name: p.order for p in plan.passes}  # timestamp query slots
         self._batches = {}
         for parity in range(FRAMES_IN_FLIGHT):
             for key, items in barrier_groups(plan, dynamic=False).items():
@@ -411,7 +412,7 @@ class Executor:
                         batches: dict, capture: Capture | None = None) -> None:
         assert self._submitter is not None
         plan = self._plan
-        order = {p.name: p.order for p in plan.passes}
+        order = self._order
         cmd = self._submitter.begin(seg.index, slot)
         ts = self._timestamps[slot]
         for p in seg.passes:
