@@ -19,7 +19,7 @@ import numpy as np
 from himalaya.graph.compiler import PlanCache
 from himalaya.graph.errors import GraphError
 from himalaya.graph.executor.pass_context import Recording, Setup
-from himalaya.graph.executor.physical import PhysicalResource, PhysicalResources
+from himalaya.graph.executor.physical import PhysicalResources
 from himalaya.graph.executor.prepared import (
     PreparedPass,
     attachment_formats,
@@ -437,8 +437,7 @@ class Executor:
         if key not in self._dynamic_cache:
             for name in self._imported:
                 assert target is not None
-                self._phys.by_name[name] = PhysicalResource(self._plan.resource(name),
-                                                            (target.image,))
+                self._phys.bind_import(self._plan.resource(name), target.image)
             nodes = self._state.node_map
             default = self.ctx.resources.image(self.ctx.descriptors.bindless.defaults[BLACK])
             prepared = {}

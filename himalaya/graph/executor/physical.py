@@ -66,6 +66,11 @@ class PhysicalResources:
     def __getitem__(self, name: str) -> PhysicalResource:
         return self.by_name[name]
 
+    def bind_import(self, resource: Resource, handle: ImageHandle) -> None:
+        """The image an imported resource (the swapchain's) is this frame; its owner
+        keeps it, so ``destroy`` leaves it alone."""
+        self.by_name[resource.name] = PhysicalResource(resource, (handle,))
+
     def _prime(self, plan: Plan) -> None:
         """Put every image where frame 0 expects it, clearing temporal ones.
 
