@@ -1,5 +1,4 @@
-"""A virtual X display (Xvfb) for the window tests, and validated viewers on it
-(test_viewer.py still has its own copy of ``make_viewer``, which wins there)."""
+"""A virtual X display (Xvfb) for the window tests, and validated viewers on it."""
 
 from __future__ import annotations
 
@@ -29,8 +28,11 @@ def xvfb() -> Iterator[str]:
     if shutil.which("Xvfb") is None:
         pytest.skip("Xvfb is not installed (make setup installs it)")
     n = _free_display()
-    proc = subprocess.Popen(["Xvfb", f":{n}", "-screen", "0", "1024x768x24", "-nolisten", "tcp"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    # -noreset: by default Xvfb resets itself when its last client disconnects, and a
+    # viewer opened during that reset cannot connect (each test closes its viewer, so the
+    # next one would race the reset)
+    proc = subprocess.Popen(["Xvfb", f":{n}", "-screen", "0", "1024x768x24", "-nolisten", "tcp",
+                             "-noreset"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + 10
     while not Path(f"/tmp/.X11-unix/X{n}").exists():
         if proc.poll() is not None or time.monotonic() > deadline:
