@@ -1,4 +1,5 @@
-"""Synchronous uploads and readbacks of images and buffers.
+"""Synchronous uploads and readbacks of images and buffers, and the image copy a
+readback records (which the executor also records after a frame, without waiting).
 
 Each call records its own synchronization2 barriers (conservative on the far side:
 ALL_COMMANDS / MEMORY_READ|WRITE, since the caller's previous and next uses are
@@ -48,6 +49,71 @@ def _copy_region(image: Image, mip: int, layer: int, layers: int, buffer_offset:
     return region
 
 
+class ImageCopy:
+    """A host-visible copy of one mip of one layer of an image: ``record`` it into a
+    command buffer, read ``texels`` once that command buffer has run. ``readback_image``
+    waits for it; a frame's readback (the executor's ``read_later``) polls instead.
+
+    The image is in ``layout`` before the recorded copy and is left in it afterwards.
+    """
+
+    def __init__(
+        self, ctx: Context, handle: ImageHandle | Image, layout: str, mip: int = 0,
+        layer: int = 0
+    ) -> None:
+        image = _image(ctx, handle)
+        if vk.layout(layout) == vk.VK_IMAGE_LAYOUT_UNDEFINED:
+            raise ValueError(
+                f"cannot read back '{image.name}' from layout UNDEFINED: its contents are "
+                "undefined"
+            )
+        self.ctx = ctx
+        self.image = image
+        self.layout = layout
+        self.mip, self.layer = mip, layer
+        self.info = format_info(image.desc.format)
+        w, h, d = image.desc.mip_size(mip)
+        self.shape = (h, w, self.info.channels) if d == 1 else (d, h, w, self.info.channels)
+        self.nbytes = w * h * d * self.info.bytes_per_texel
+        self.staging: BufferHandle | None = ctx.resources.create_buffer(
+            f"readback:{image.name}", self.nbytes, vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+            "readback"
+        )
+
+    def record(self, cmd: Any) -> None:
+        assert self.staging is not None
+        buf = self.ctx.resources.buffer(self.staging)
+        sub = {"base_mip": self.mip, "mip_count": 1, "base_layer": self.layer,
+               "layer_count": 1}
+        before, after = readback_barriers(self.image, self.layout, buf, sub)
+        region = _copy_region(self.image, self.mip, self.layer, 1, 0)
+        before.record(cmd)
+        vk.lib.vkCmdCopyImageToBuffer(
+            cmd, self.image.vk, vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, buf.vk, 1, region
+        )
+        after.record(cmd)
+
+    def texels(self, *, widen: bool = True) -> np.ndarray:
+        """The copied texels (float16 as float32 when ``widen``); the recorded copy must
+        have run. Frees the staging buffer."""
+        assert self.staging is not None, "read once"
+        buf = self.ctx.resources.buffer(self.staging)
+        assert buf.mapped is not None
+        texels = buf.mapped[: self.nbytes].view(self.info.dtype).copy()
+        self.destroy()
+        texels = texels.reshape(self.shape)
+        if widen and texels.dtype == np.float16:
+            texels = texels.astype(np.float32)
+        return texels
+
+    def destroy(self, after: int | None = None) -> None:
+        """Free the staging buffer (once the timeline reaches ``after``: a copy that may
+        still be running)."""
+        if self.staging is not None:
+            self.ctx.resources.destroy(self.staging, after=after)
+            self.staging = None
+
+
 def readback_image(
     ctx: Context, handle: ImageHandle | Image, layout: str, mip: int = 0, layer: int = 0
 ) -> np.ndarray:
@@ -55,40 +121,12 @@ def readback_image(
 
     The image is in ``layout`` before the call and is left in it afterwards.
     """
-    image = _image(ctx, handle)
-    if vk.layout(layout) == vk.VK_IMAGE_LAYOUT_UNDEFINED:
-        raise ValueError(
-            f"cannot read back '{image.name}' from layout UNDEFINED: its contents are undefined"
-        )
-    info = format_info(image.desc.format)
-    w, h, d = image.desc.mip_size(mip)
-    nbytes = w * h * d * info.bytes_per_texel
-    staging = ctx.resources.create_buffer(
-        f"readback:{image.name}", nbytes, vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT, "readback"
-    )
+    copy = ImageCopy(ctx, handle, layout, mip, layer)
     try:
-        buf = ctx.resources.buffer(staging)
-        sub = {"base_mip": mip, "mip_count": 1, "base_layer": layer, "layer_count": 1}
-        before, after = readback_barriers(image, layout, buf, sub)
-        region = _copy_region(image, mip, layer, 1, 0)
-
-        def record(cmd: Any) -> None:
-            before.record(cmd)
-            vk.lib.vkCmdCopyImageToBuffer(
-                cmd, image.vk, vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, buf.vk, 1, region
-            )
-            after.record(cmd)
-
-        ctx.commands.immediate(record)
-        assert buf.mapped is not None
-        texels = buf.mapped[:nbytes].view(info.dtype).copy()
+        ctx.commands.immediate(copy.record)
+        return copy.texels()
     finally:
-        ctx.resources.destroy(staging)
-    shape = (h, w, info.channels) if d == 1 else (d, h, w, info.channels)
-    texels = texels.reshape(shape)
-    if texels.dtype == np.float16:
-        texels = texels.astype(np.float32)
-    return texels
+        copy.destroy()
 
 
 def _staging_bytes(

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -36,6 +37,7 @@ from himalaya.graph.executor.present import (
     present_segments,
     presented_layout,
 )
+from himalaya.graph.executor.readback import FrameReadback
 from himalaya.graph.executor.submit import FrameSubmitter
 from himalaya.graph.frame_data import GLOBAL_UBO, default_frame_data, write_camera
 from himalaya.graph.pass_api import Pass
@@ -53,6 +55,7 @@ from himalaya.rhi.commands import (
     upload_buffer,
 )
 from himalaya.rhi.context import Context
+from himalaya.rhi.transfer import ImageCopy
 
 log = logging.getLogger(__name__)
 FRAMES_IN_FLIGHT = 2
@@ -298,6 +301,33 @@ class Executor:
             return readback_buffer(self.ctx, handle)
         assert r.final_layout is not None
         return readback_image(self.ctx, handle, r.final_layout)
+
+    def read_later(self, resources: Sequence[str]) -> FrameReadback:
+        """Copies of images as the last rendered frame left them, made on the GPU after it
+        without waiting for anything; read them once ``ready()``."""
+        assert self._phys is not None and self._submitter is not None
+        if self.frame == 0:
+            raise RuntimeError("read_later: no frame has been rendered since the last build")
+        parity = (self.frame - 1) % FRAMES_IN_FLIGHT
+        planned = [self._plan.resource(name) for name in resources]
+        for r in planned:
+            if r.type == "buffer" or r.kind == "imported" or r.final_layout is None:
+                raise ValueError(f"read_later reads graph images; '{r.name}' is a {r.type} "
+                                 f"({r.kind})")
+        cmd = self._submitter.begin_after_frame(parity)
+        copies: dict[str, ImageCopy] = {}
+        try:
+            for r in planned:
+                assert r.final_layout is not None
+                copy = copies[r.name] = ImageCopy(
+                    self.ctx, self._phys[r.name].handle(parity, False), r.final_layout)
+                copy.record(cmd)
+        except BaseException:
+            for copy in copies.values():
+                copy.destroy()
+            raise
+        value = self._submitter.submit_after_frame(parity)
+        return FrameReadback(self.ctx, copies, value, self.frame)
 
     def timings_ms(self) -> dict[str, float]:
         """GPU milliseconds per pass of the most recent frame whose queries are in."""

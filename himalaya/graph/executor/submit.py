@@ -48,6 +48,10 @@ class FrameSubmitter:
         # per slot: (timeline, value) pairs the slot's last frame signals
         self.pending: list[list[tuple[Timeline, int]]] = [[] for _ in range(slots)]
         self._last_values: dict[str, int] = {}
+        # per slot: graphics command buffers for work after that slot's frame
+        # (readbacks), allocated as needed and free again once the slot is waited for
+        self._after: list[list[Any]] = [[] for _ in range(slots)]
+        self._after_used = [0] * slots
 
     def queue_of(self, pass_name: str) -> str:
         return self._queue_of[pass_name]
@@ -140,10 +144,63 @@ class FrameSubmitter:
         for hook in self.ctx.commands.on_submit:
             hook(self.ctx.timeline.value)
 
+    def begin_after_frame(self, slot: int) -> Any:
+        """A command buffer for work after the frame last submitted in ``slot``; submit it
+        with ``submit_after_frame`` before beginning another."""
+        pool = self._after[slot]
+        if self._after_used[slot] == len(pool):
+            pool.extend(self.ctx.commands.allocate("graphics", 1))
+        cmd = pool[self._after_used[slot]]
+        vk.check(vk.lib.vkResetCommandBuffer(cmd, 0), "vkResetCommandBuffer")
+        vk.check(vk.lib.vkBeginCommandBuffer(cmd, self._begin), "vkBeginCommandBuffer")
+        return cmd
+
+    def submit_after_frame(self, slot: int) -> int:
+        """Submit ``begin_after_frame``'s command buffer on the graphics queue, after the
+        frame's last work on every queue; the next frame waits for it on every queue too.
+        Returns the graphics timeline value it signals."""
+        ffi = vk.ffi
+        cmd = self._after[slot][self._after_used[slot]]
+        vk.check(vk.lib.vkEndCommandBuffer(cmd), "vkEndCommandBuffer")
+        others = [(self.timelines[q], v) for q, v in sorted(self._last_values.items())
+                  if q != "graphics"]
+        waits = ffi.new("VkSemaphoreSubmitInfo[]", max(1, len(others)))
+        for w, (timeline, value) in zip(waits, others, strict=False):
+            w.sType = vk.VK_STRUCTURE_TYPE_SEMAPHORE_SUBMIT_INFO
+            w.semaphore = timeline.semaphore
+            w.value = value
+            w.stageMask = vk.VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT
+        value = self.ctx.timeline.next()
+        signal = ffi.new("VkSemaphoreSubmitInfo*")
+        signal.sType = vk.VK_STRUCTURE_TYPE_SEMAPHORE_SUBMIT_INFO
+        signal.semaphore = self.ctx.timeline.semaphore
+        signal.value = value
+        signal.stageMask = vk.VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT
+        cmd_info = ffi.new("VkCommandBufferSubmitInfo*")
+        cmd_info.sType = vk.VK_STRUCTURE_TYPE_COMMAND_BUFFER_SUBMIT_INFO
+        cmd_info.commandBuffer = cmd
+        info = ffi.new("VkSubmitInfo2*")
+        info.sType = vk.VK_STRUCTURE_TYPE_SUBMIT_INFO_2
+        info.commandBufferInfoCount = 1
+        info.pCommandBufferInfos = cmd_info
+        info.waitSemaphoreInfoCount = len(others)
+        info.pWaitSemaphoreInfos = waits
+        info.signalSemaphoreInfoCount = 1
+        info.pSignalSemaphoreInfos = signal
+        queue = self.ctx.queues[QUEUE_ROLE["graphics"]].handle
+        vk.check(vk.lib.vkQueueSubmit2(queue, 1, info, ffi.NULL), "vkQueueSubmit2")
+        self._last_values["graphics"] = value
+        self.pending[slot].append((self.ctx.timeline, value))
+        self._after_used[slot] += 1
+        for hook in self.ctx.commands.on_submit:
+            hook(value)
+        return value
+
     def wait_slot(self, slot: int) -> None:
         for timeline, value in self.pending[slot]:
             timeline.wait(value)
         self.pending[slot] = []
+        self._after_used[slot] = 0
         if self.ctx.resources is not None:
             self.ctx.resources.collect()
 
@@ -157,6 +214,9 @@ class FrameSubmitter:
         for seg in self.plan.segments:
             for slot in range(self.slots):
                 by_queue.setdefault(QUEUE_ROLE[seg.queue], []).append(self.cmds[(seg.index, slot)])
+        for pool in self._after:
+            by_queue.setdefault(QUEUE_ROLE["graphics"], []).extend(pool)
+            pool.clear()
         for role, buffers in by_queue.items():
             self.ctx.commands.free(role, buffers)
         for t in self._own:
