@@ -256,3 +256,58 @@ def test_the_overlay_after_async_compute_matches_one_queue(vk_ctx, pick):
             ex.render(4)
             images.append(ex.readback())
     np.testing.assert_array_equal(images[0], images[1])
+
+
+def _image_frame(index: int, size=SIZE) -> None:
+    io = imgui.get_io()
+    io.display_size = size
+    io.delta_time = 1.0 / 60.0
+    imgui.new_frame()
+    imgui.get_background_draw_list().add_image(imgui.ImTextureRef(index), (0, 0), size)
+    imgui.render()
+
+
+@pytest.mark.gpu
+def test_a_user_texture_is_uploaded_inside_the_next_overlay_frame(vk_ctx):
+    """What the viewer shows a denoised frame with: ``set`` records nothing and waits for
+    nothing; the next overlay frame uploads it before drawing (sync validation checks the
+    update while the frame before still samples the old contents)."""
+    ctx = vk_ctx
+    live, bindless = ctx.resources.live_count(), ctx.descriptors.bindless.texture_count
+    context = imgui.create_context()
+    try:
+        io = imgui.get_io()
+        io.set_ini_filename(None)
+        imgui_backend.configure_io(io, ctx)
+        backend = imgui_backend.backend(ctx)
+        w, h = SIZE
+        texture = backend.user_texture("test", w, h)
+        assert not texture.drawable and texture.size == SIZE
+        with pytest.raises(ValueError, match=r"takes \(96, 128, 4\) uint8"):
+            texture.set(np.zeros((h, w, 3), np.uint8))
+        with executor(ctx, "rgba8") as ex:
+            for value in (40, 200):
+                pixels = np.zeros((h, w, 4), np.uint8)
+                pixels[..., 0], pixels[..., 3] = value, 255
+                pixels[: h // 2, :, 1] = 255 - value
+                texture.set(pixels)
+                assert texture.drawable
+                _image_frame(texture.index)
+                ex.render_frame()
+                np.testing.assert_array_equal(ex.readback(), pixels)
+            _image_frame(texture.index)  # nothing new: drawn again, not uploaded again
+            ex.render_frame()
+            np.testing.assert_array_equal(ex.readback(), pixels)
+            texture.release()
+            for _ in range(3):
+                _ui_frame("Himalaya")
+                ex.render_frame()
+            ex.wait_idle()
+            _ui_frame("Himalaya")
+            ex.render_frame()  # collects the released texture
+            assert ctx.descriptors.bindless.texture_count == bindless + 1  # the font only
+    finally:
+        imgui_backend.shutdown(ctx)
+        imgui.destroy_context(context)
+    assert ctx.resources.live_count() == live
+    assert ctx.descriptors.bindless.texture_count == bindless

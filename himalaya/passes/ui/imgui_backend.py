@@ -59,6 +59,43 @@ class _Texture:
     height: int
 
 
+class UserTexture:
+    """An RGBA8 texture the application fills (a denoised frame), drawn by ImGui through
+    its bindless index. ``set`` keeps the pixels; their upload is recorded into the next
+    overlay frame, before its draws, so neither the caller nor the render loop waits for
+    the GPU. Draw it only once ``set`` has been called."""
+
+    def __init__(self, owner: ImGuiBackend, texture: _Texture) -> None:
+        self._owner = owner
+        self._texture = texture
+        self.pending: np.ndarray | None = None
+        self.uploaded = False  # its first upload is recorded (later ones keep the layout)
+
+    @property
+    def index(self) -> int:
+        return self._texture.index
+
+    @property
+    def size(self) -> tuple[int, int]:
+        return self._texture.width, self._texture.height
+
+    @property
+    def drawable(self) -> bool:
+        return self.uploaded or self.pending is not None
+
+    def set(self, pixels: np.ndarray) -> None:
+        """New (h, w, 4) uint8 contents, shown from the next overlay frame on."""
+        w, h = self.size
+        if pixels.shape != (h, w, 4) or pixels.dtype != np.uint8:
+            raise ValueError(f"a {w}x{h} user texture takes ({h}, {w}, 4) uint8 pixels, "
+                             f"not {pixels.shape} {pixels.dtype}")
+        self.pending = np.ascontiguousarray(pixels)
+
+    def release(self) -> None:
+        """Give it up; frames in flight may still sample it, so it goes once they are done."""
+        self._owner._release_user(self)
+
+
 class Stream:
     """Host-visible vertex and index buffers for one command buffer. Re-recording
     a command buffer means its last submission has finished, so its stream can be
@@ -111,6 +148,7 @@ class ImGuiBackend:
         # textures ImGui gave up, released once the GPU passes the timeline value
         self._retired: list[tuple[int, _Texture]] = []
         self._temporary: list[BufferHandle] = []  # staging too large for the ring
+        self._user: list[UserTexture] = []
 
     @property
     def stream_count(self) -> int:
@@ -134,20 +172,47 @@ class ImGuiBackend:
         self._streams.move_to_end(key)
         return stream
 
+    # -- textures the application fills ----------------------------------------------
+
+    def user_texture(self, name: str, width: int, height: int) -> UserTexture:
+        res = self.ctx.resources
+        handle = res.create_image(f"imgui.user.{name}", GpuImageDesc("rgba8", width, height))
+        index = self.ctx.descriptors.register_texture(handle, _TEXTURE_SAMPLER)
+        texture = UserTexture(self, _Texture(handle, index, width, height))
+        self._user.append(texture)
+        return texture
+
+    def _release_user(self, texture: UserTexture) -> None:
+        if texture in self._user:
+            self._user.remove(texture)
+            self._retire(texture._texture)
+        self._collect_retired()
+
+    def _user_uploads(self) -> list[tuple[_Texture, np.ndarray, int, int, bool]]:
+        uploads = []
+        for t in self._user:
+            if t.pending is not None:
+                uploads.append((t._texture, t.pending, 0, 0, not t.uploaded))
+                t.pending, t.uploaded = None, True
+        return uploads
+
     # -- textures (ImGui 1.92 protocol) ------------------------------------------------
 
     def update_textures(self, imgui: Any, cmd: Any, textures: Any) -> None:
         """Answer every request in ``draw_data.textures``: create, update (the update
-        rectangle) or destroy. Uploads are recorded into ``cmd``, before the rendering
-        scope; the executor submits the frame right after recording this pass."""
+        rectangle) or destroy; and upload the user textures given new pixels. Uploads are
+        recorded into ``cmd``, before the rendering scope; the executor submits the frame
+        right after recording this pass."""
         self._collect_retired()
         for handle in self._temporary:  # staging of the frame before, submitted by now
             self.ctx.resources.destroy(handle, after=self.ctx.timeline.value)
         self._temporary.clear()
-        if textures is None:  # the application handles textures itself
+        uploads = self._user_uploads()
+        if textures is None:  # the application handles ImGui's textures itself
+            if uploads:
+                self._record_uploads(cmd, uploads)
             return
         status = imgui.ImTextureStatus
-        uploads: list[tuple[_Texture, np.ndarray, int, int, bool]] = []
         listed: set[int] = set()
         for tex in textures:
             state = tex.status
@@ -265,6 +330,9 @@ class ImGuiBackend:
         for tex in self.textures.values():
             self._release(tex)
         self.textures.clear()
+        for user in self._user:
+            self._release(user._texture)
+        self._user.clear()
         self._collect_retired(now=True)
         for handle in self._temporary:
             self.ctx.resources.destroy(handle)
