@@ -1,10 +1,12 @@
 """`himalaya bench view`: what the interactive viewer costs in a real window: host time
 per frame with and without the panels, how long a saved pipeline edit takes to reach the
-screen, and how long switching between the raster and path-traced pipelines takes."""
+screen, how long switching between the raster and path-traced pipelines takes, and what
+a "denoise now" costs the render thread until the denoised image is on screen."""
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import shutil
 import statistics
@@ -68,7 +70,29 @@ def bench_view(viewer: Any, pipeline: Path, frames: int, edits: int) -> dict[str
         viewer.session.switch_pipeline(target)
         viewer.step()
         out[name] = (time.perf_counter() - t0) * 1e3
+        if name == "raster_to_pt_ms" and importlib.util.find_spec("pyoidn") is not None:
+            out.update(_denoise(viewer))
     return out
+
+
+def _denoise(viewer: Any, timeout_s: float = 120.0) -> dict[str, Any]:
+    """What a "denoise now" costs the render thread, frame by frame, until the denoised
+    image is on screen (OIDN itself runs on a worker)."""
+    monitor = viewer.monitor
+    for _ in range(3):
+        viewer.step()
+    t0 = time.perf_counter()
+    monitor.denoise_now()
+    request_ms = (time.perf_counter() - t0) * 1e3
+    frames: list[float] = []
+    while monitor.denoised_texture() is None:
+        if time.perf_counter() - t0 > timeout_s or monitor.error:
+            raise RuntimeError(monitor.error or "the denoised image never arrived")
+        viewer.step()
+        frames.append(viewer.status.monitor_ms)
+    return {"denoise_request_ms": request_ms, "denoise_frames": len(frames),
+            "denoise_monitor_ms_max": max(frames, default=0.0),
+            "denoise_to_screen_ms": (time.perf_counter() - t0) * 1e3}
 
 
 def run(args: argparse.Namespace) -> int:
@@ -98,4 +122,11 @@ def run(args: argparse.Namespace) -> int:
     print(f"  recompile and rebuild alone: {result['recompile_ms']:.1f} ms")
     print(f"  switch raster -> PT {result['raster_to_pt_ms']:.0f} ms (first frame included), "
           f"PT -> raster {result['pt_to_raster_ms']:.0f} ms")
+    if "denoise_to_screen_ms" in result:
+        print(f"  denoise now -> on screen {result['denoise_to_screen_ms']:.0f} ms over "
+              f"{result['denoise_frames']} frames; render thread: request "
+              f"{result['denoise_request_ms']:.2f} ms, at most "
+              f"{result['denoise_monitor_ms_max']:.2f} ms in a frame")
+    else:
+        print("  denoise: pyoidn is not installed, not measured")
     return 0

@@ -5,6 +5,7 @@ it knows no pass (each pass takes what it needs from the scene and the frame dat
 from __future__ import annotations
 
 import contextlib
+import functools
 import logging
 import math
 from collections.abc import Callable
@@ -184,17 +185,26 @@ class Renderer:
 
     def path_tracing_aovs(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The path tracer's accumulated radiance, first-hit albedo and normal (h, w, 4)."""
+        ex = self.executor
+        return tuple(ex.readback(name)  # type: ignore[return-value]
+                     for name in self.path_tracing_images().values())
+
+    def path_tracing_images(self) -> dict[str, str]:
+        """The graph images of the path tracer's radiance, albedo and normal, by slot."""
         pt = self.path_tracer()
         if pt is None:
             raise UsageError(f"denoising needs a path-tracing pipeline; {self.plan.file} "
                              "has none")
-        ex = self.executor
-        return tuple(ex.readback(self._slot_resource(pt, slot))  # type: ignore[return-value]
-                     for slot in ("radiance", "albedo", "normal"))
+        return {slot: self._slot_resource(pt, slot) for slot in ("radiance", "albedo", "normal")}
 
     def to_display(self, radiance: np.ndarray) -> np.ndarray:
         """Linear radiance as the pipeline's tonemap pass would show it (RGBA8), on the
         CPU: for images made outside the graph, such as a denoised one."""
+        return self.display_transform()(radiance)
+
+    def display_transform(self) -> Callable[[np.ndarray], np.ndarray]:
+        """``to_display`` with today's exposure and operator fixed, callable on any thread
+        (the viewer tonemaps a denoised image on the denoiser's worker)."""
         from himalaya.app.pt_output import display
 
         ex = self.executor
@@ -205,7 +215,7 @@ class Renderer:
             params = ex.params_of(tonemap.name)
             scale = 2.0 ** params["exposure"] * (scale if params["metered"] else 1.0)
             operator = params["operator"]
-        return display(radiance, scale, operator)
+        return functools.partial(display, exposure_scale=scale, operator=operator)
 
     @staticmethod
     def _slot_resource(planned: Any, slot: str) -> str:

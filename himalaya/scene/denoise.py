@@ -37,7 +37,7 @@ from __future__ import annotations
 
 import atexit
 import threading
-from collections.abc import Hashable
+from collections.abc import Callable, Hashable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from types import TracebackType
@@ -274,6 +274,7 @@ class _Job:
     albedo: np.ndarray | None
     normal: np.ndarray | None
     tag: Hashable
+    then: Callable[[np.ndarray], np.ndarray] | None = None
 
 
 class BackgroundDenoiser:
@@ -325,16 +326,25 @@ class BackgroundDenoiser:
             return self._dropped
 
     def submit(self, color: np.ndarray, albedo: np.ndarray | None = None,
-               normal: np.ndarray | None = None, tag: Hashable = None) -> None:
+               normal: np.ndarray | None = None, tag: Hashable = None, *,
+               then: Callable[[np.ndarray], np.ndarray] | None = None,
+               owned: bool = False) -> None:
         """Queues a frame, replacing any queued one that has not started.
 
         Shapes are checked here (ValueError/TypeError at the call site). The arrays are
-        copied, so the caller may reuse or overwrite its readback buffers right away.
+        copied, so the caller may reuse or overwrite its readback buffers right away;
+        ``owned`` hands them over instead (the caller never touches them again), which
+        saves the copy on the caller's thread. ``then`` runs on the worker on the
+        denoised image, and its return value is the result (e.g. tonemapping it for
+        display, which would otherwise cost the caller's thread as much again).
         """
         _validate(color, albedo, normal, self._quality)
-        job = _Job(np.array(color, copy=True),
-                   None if albedo is None else np.array(albedo, copy=True),
-                   None if normal is None else np.array(normal, copy=True), tag)
+
+        def take(a: np.ndarray | None) -> np.ndarray | None:
+            return a if a is None or owned else np.array(a, copy=True)
+
+        job = _Job(take(color), take(albedo), take(normal), tag,  # type: ignore[arg-type]
+                   then)
         with self._cond:
             if self._closed:
                 raise RuntimeError("BackgroundDenoiser is closed")
@@ -360,6 +370,8 @@ class BackgroundDenoiser:
             try:
                 image = self._denoiser.denoise(job.color, albedo=job.albedo, normal=job.normal,
                                                hdr=self._hdr, quality=self._quality)
+                if job.then is not None:
+                    image = job.then(image)
             except Exception as exc:  # surfaced on the caller's thread, not lost here
                 with self._cond:
                     self._completed += 1

@@ -216,9 +216,11 @@ class GatedDenoiser(Denoiser):
         self.started = threading.Event()
         self.release = threading.Event()
         self.seen: list[float] = []
+        self.inputs: list[np.ndarray] = []
 
     def denoise(self, color, **kwargs):  # type: ignore[override]
         self.seen.append(float(color[0, 0, 0]))
+        self.inputs.append(color)
         self.started.set()
         assert self.release.wait(10.0)
         return super().denoise(color, **kwargs)
@@ -264,6 +266,26 @@ def test_background_with_the_real_denoiser(smooth) -> None:
         assert bg.completed + bg.dropped == bg.submitted == 4
         assert bg.dropped >= 2        # a denoise takes far longer than three submits
         assert bg.idle and bg.wait(timeout=0.0) is None
+
+
+def test_background_then_runs_on_the_worker_and_owned_arrays_are_not_copied(smooth) -> None:
+    _, noisy, albedo, normal = smooth
+    gated = GatedDenoiser()
+    gated.release.set()
+    threads: list[str] = []
+
+    def to_display(image: np.ndarray) -> np.ndarray:
+        threads.append(threading.current_thread().name)
+        return (np.clip(image, 0.0, 1.0) * 255.0).astype(np.uint8)
+
+    color = noisy.copy()
+    with BackgroundDenoiser(gated) as bg:
+        bg.submit(color, albedo, normal, tag="owned", then=to_display, owned=True)
+        got = bg.wait(timeout=10.0)
+    assert got is not None and got[0] == "owned" and got[1].dtype == np.uint8
+    assert threads and threads[0].startswith("himalaya-denoise")
+    assert gated.inputs[0] is color  # handed over, not copied
+    gated.close()
 
 
 def test_background_errors_surface_on_the_callers_thread() -> None:

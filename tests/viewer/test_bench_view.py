@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
 
 from himalaya.app.cli import main
@@ -17,6 +18,9 @@ def test_bench_view_reports_host_time_reload_and_switch_latency(xvfb, capsys, mo
                 "pt_to_raster_ms"):
         assert result[key] > 0, key
     assert len(result["edit_to_screen_ms"]) == 1 and "viewer_ui" in result["gpu_ms"]
+    if importlib.util.find_spec("pyoidn") is not None:
+        assert result["denoise_frames"] >= 1
+        assert 0 < result["denoise_monitor_ms_max"] < result["denoise_to_screen_ms"]
 
 
 def test_bench_view_without_a_display_says_so(capsys, monkeypatch):

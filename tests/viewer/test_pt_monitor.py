@@ -16,9 +16,22 @@ def renderer(vk_ctx):
 
     if not vk_ctx.caps.ray_tracing:
         pytest.skip("no ray tracing on this device")
+    from himalaya.passes.ui import imgui_backend
+
     with Renderer(None, PT, size=(32, 24), env="sky", env_size=32, ctx=vk_ctx,
                   overrides={"trace": {"target_samples": 3}}) as r:
         yield r
+    imgui_backend.shutdown(vk_ctx)  # the denoised image's texture
+
+
+def frames_until(renderer, monitor, condition, limit=200):
+    """Render and update until ``condition()``; the frames it took."""
+    for n in range(limit):
+        if condition():
+            return n
+        renderer.executor.render_frame()
+        monitor.update()
+    raise AssertionError("timed out")
 
 
 @pytest.mark.gpu
@@ -31,11 +44,38 @@ def test_the_count_stops_at_the_target_and_nothing_is_rejected(renderer):
             renderer.executor.render_frame()
             m.update()
             assert m.samples == expected
+        # counted from readbacks that finish a frame or more later, never waited for
+        frames_until(renderer, m, lambda: m.rejected_at == 3)
         assert m.target == 3 and m.rejected == 0
         renderer.set("trace", target_samples=0)  # a parameter change restarts it
         renderer.executor.render_frame()
         m.update()
         assert m.samples == 1
+        frames_until(renderer, m, lambda: 1 <= m.rejected_at < 3)
+    finally:
+        m.close()
+
+
+@pytest.mark.gpu
+def test_denoising_never_waits_for_the_gpu_or_oidn(renderer, monkeypatch):
+    pytest.importorskip("pyoidn")
+    from himalaya.app.viewer.pt_monitor import PathTracingMonitor
+
+    def no_waiting(*_a, **_k):
+        raise AssertionError("the render loop waited")
+
+    m = PathTracingMonitor(renderer)
+    renderer.set("trace", target_samples=0)
+    try:
+        renderer.executor.render(2)
+        with monkeypatch.context() as patch:
+            # whatever blocks the render thread: the sync readback, a device wait
+            patch.setattr(renderer.executor, "readback", no_waiting)
+            patch.setattr(renderer.ctx, "wait_idle", no_waiting)
+            m.denoise_now()
+            assert m.reading
+            took = frames_until(renderer, m, lambda: m.denoised_texture() is not None)
+        assert took >= 1 and m.denoised_samples == 2 and m.samples == 2 + took
     finally:
         m.close()
 

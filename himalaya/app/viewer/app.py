@@ -248,7 +248,9 @@ class Viewer:
         host_ms = (time.perf_counter() - frame_start) * 1e3
         self.swapchain.present(acquired)
         self.frames += 1
+        t0 = time.perf_counter()
         self.monitor.update()
+        self.status.monitor_ms = (time.perf_counter() - t0) * 1e3
         self.session.timings.add(ex.timings_ms(), host_ms)
         self.status.host_ms = host_ms
         self._fps_window = [t for t in self._fps_window if frame_start - t < 1.0]

@@ -50,6 +50,7 @@ class ViewerStatus:
 
     fps: float = 0.0
     host_ms: float = 0.0
+    monitor_ms: float = 0.0  # the path-tracing monitor's work after the frame
     vsync: bool = True
     size: tuple[int, int] = (0, 0)
     camera: str = "free"
@@ -277,7 +278,8 @@ class Panels:
             else f" of {m.target}" if m.target else ""
         imgui.text(f"samples per pixel: {m.samples}{target}")
         color = GREEN if m.rejected == 0 else RED
-        imgui.text_colored(color, f"rejected (NaN/Inf) samples: {m.rejected}")
+        counted = f" (counted at {m.rejected_at} spp)" if m.rejected_at else ""
+        imgui.text_colored(color, f"rejected (NaN/Inf) samples: {m.rejected}{counted}")
         if m.clamp:
             imgui.text_colored(RED, f"clamped at {m.clamp:g}: biased, not a reference")
         imgui.separator()

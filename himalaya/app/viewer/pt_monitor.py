@@ -1,8 +1,11 @@
 """The viewer's side of the path tracer: its sample count, its rejected samples, and
-OIDN denoising on a worker thread, so that the render loop never waits for OIDN.
+OIDN denoising, none of which makes the render loop wait.
 
-Reading the accumulation back waits for the GPU, so it happens only every
-``check_every`` samples, when a denoise is due, or when asked for.
+The accumulation is read back with ``Executor.read_later``: copies made on the GPU right
+after a frame, picked up by a later frame once they are done. OIDN and the tonemapping
+of its result run on the denoiser's worker thread, and the denoised image is uploaded
+inside the next overlay frame (an ImGui user texture). What remains on the render thread
+is the copy out of the mapped readback memory and the rejected-sample sum.
 """
 
 from __future__ import annotations
@@ -25,37 +28,18 @@ class Accumulation:
     epoch: int
     samples: int
 
+    def same_as(self, other: Accumulation) -> bool:
+        return (self.executor, self.epoch) == (other.executor, other.epoch)
 
-class DenoisedImage:
-    """The latest denoised frame as a bindless RGBA8 texture the overlay can draw."""
 
-    def __init__(self, ctx: Any, size: tuple[int, int]) -> None:
-        from himalaya.rhi.desc import ImageDesc
-        from himalaya.rhi.vk import VK_IMAGE_USAGE_SAMPLED_BIT, VK_IMAGE_USAGE_TRANSFER_DST_BIT
+@dataclass
+class _Reading:
+    """A readback in flight: the radiance (and, to denoise, the albedo and normal)."""
 
-        self.ctx = ctx
-        self.size = size
-        self.handle = ctx.resources.create_image(
-            "viewer.denoised", ImageDesc("rgba8", size[0], size[1],
-                                         usage=VK_IMAGE_USAGE_SAMPLED_BIT
-                                         | VK_IMAGE_USAGE_TRANSFER_DST_BIT))
-        self.index = ctx.descriptors.register_texture(ctx.resources.image(self.handle),
-                                                      "linear_clamp")
-        self.uploaded = False
-
-    def upload(self, pixels: np.ndarray) -> None:
-        from himalaya.rhi.transfer import upload_image
-
-        # the previous frames may still sample it
-        self.ctx.wait_idle()
-        upload_image(self.ctx, self.handle, np.ascontiguousarray(pixels),
-                     "SHADER_READ_ONLY_OPTIMAL")
-        self.uploaded = True
-
-    def destroy(self) -> None:
-        self.ctx.wait_idle()
-        self.ctx.descriptors.release_texture(self.index)
-        self.ctx.resources.destroy(self.handle)
+    readback: Any  # a FrameReadback
+    tag: Accumulation
+    images: dict[str, str]  # slot -> graph image
+    display: Any = None  # the tonemapping of the denoised image, when denoising
 
 
 class PathTracingMonitor:
@@ -67,10 +51,12 @@ class PathTracingMonitor:
         self.rejected = 0
         self.clamp = 0.0
         self._denoiser: Any = None
-        self._image: DenoisedImage | None = None
+        self._texture: Any = None  # the overlay's UserTexture showing the denoised frame
         self._shown: Accumulation | None = None  # what the texture holds
         self._checked: Accumulation | None = None
-        self._submitted: Accumulation | None = None
+        self._submitted: Accumulation | None = None  # the last accumulation sent to OIDN
+        self._reading: _Reading | None = None
+        self._asked = False  # "denoise now" waits for the readback in flight
         self.error: str | None = None
 
     # -- state ------------------------------------------------------------------------------
@@ -92,6 +78,16 @@ class PathTracingMonitor:
         """The pass's target_samples (0: none)."""
         return int(self._param("target_samples", 0))
 
+    @property
+    def rejected_at(self) -> int:
+        """The sample count ``rejected`` was counted at (0: not yet)."""
+        return self._checked.samples if self._checked is not None else 0
+
+    @property
+    def reading(self) -> bool:
+        """A readback of the accumulation is in flight."""
+        return self._reading is not None
+
     def _param(self, name: str, default: Any) -> Any:
         pt = self.renderer.path_tracer()
         if pt is None:
@@ -105,12 +101,11 @@ class PathTracingMonitor:
     def denoised_texture(self) -> int | None:
         """The bindless index of the denoised image of the current accumulation, or None
         (none yet, or the view changed since)."""
-        if self._image is None or self._shown is None or not self.show_denoised:
+        if self._texture is None or self._shown is None or not self.show_denoised:
             return None
-        now = self.current()
-        if (self._shown.executor, self._shown.epoch) != (now.executor, now.epoch):
+        if not self._shown.same_as(self.current()):
             return None
-        return self._image.index
+        return int(self._texture.index)
 
     @property
     def denoised_samples(self) -> int:
@@ -119,58 +114,118 @@ class PathTracingMonitor:
     # -- per frame --------------------------------------------------------------------------
 
     def update(self) -> None:
-        """After a frame: count rejected samples now and then, queue a due denoise, pick
-        up a finished one."""
+        """After a frame: pick up a finished readback, start a due one (a rejected-sample
+        count now and then, a denoise when asked or due), pick up a denoised image."""
         if not self.active:
+            self._drop_reading()
             return
         now = self.current()
-        if now.samples and (self._checked is None or _restarted(self._checked, now)
-                            or now.samples - self._checked.samples >= self.check_every):
-            self._check(now)
-        if (self.auto_every and now.samples and now.samples % self.auto_every == 0
-                and self._submitted != now):
-            self.denoise_now()
-        self._collect()
+        self._collect_reading(now)
+        if self._reading is None and now.samples:
+            check = (self._checked is None or not self._checked.same_as(now)
+                     or now.samples < self._checked.samples
+                     or now.samples - self._checked.samples >= self.check_every)
+            auto = (self.auto_every > 0 and now.samples % self.auto_every == 0
+                    and self._submitted != now)
+            if self._asked or auto or check:
+                self._start(now, denoise=self._asked or auto)
+        self._collect_denoised()
 
     def denoise_now(self) -> None:
+        """Denoise the accumulation as the last frame left it (once the readback in
+        flight, if any, is done)."""
         if not self.active or not self.samples:
             return
-        try:
-            if self._denoiser is None:
-                from himalaya.scene.denoise import BackgroundDenoiser
-
-                self._denoiser = BackgroundDenoiser()
-            color, albedo, normal = self.renderer.path_tracing_aovs()
-            now = self.current()
-            self._denoiser.submit(color[..., :3], albedo[..., :3], normal[..., :3], tag=now)
-            self._submitted = now
-        except (RuntimeError, ImportError, ValueError) as exc:
-            self.error = f"denoising failed: {exc}"
-            log.error("%s", self.error)
+        self._asked = True
+        if self._reading is None:
+            self._start(self.current(), denoise=True)
 
     def wait(self, timeout: float = 60.0) -> None:
-        """Wait for a queued denoise (scripted runs and tests)."""
+        """Wait for the readback in flight and a queued denoise (scripted runs, tests)."""
+        if self._reading is not None:
+            self._reading.readback.wait()
+            self._collect_reading(self.current())
+        if self._asked and self._reading is None:
+            self.denoise_now()
+            if self._reading is not None:
+                self._reading.readback.wait()
+                self._collect_reading(self.current())
         if self._denoiser is not None:
             result = self._denoiser.wait(timeout)
             if result is not None:
                 self._show(*result)
 
     def close(self) -> None:
+        self._drop_reading()
         if self._denoiser is not None:
             self._denoiser.close()
             self._denoiser = None
-        if self._image is not None:
-            self._image.destroy()
-            self._image = None
+        if self._texture is not None:
+            self._texture.release()
+            self._texture = None
 
     # -- internals --------------------------------------------------------------------------
 
-    def _check(self, now: Accumulation) -> None:
-        self.rejected = self.renderer.rejected_samples(now.samples)
-        self.clamp = float(self._param("clamp", 0.0))
-        self._checked = now
+    def _start(self, now: Accumulation, *, denoise: bool) -> None:
+        ex = self.renderer.executor
+        images = self.renderer.path_tracing_images()
+        wanted = ["radiance", "albedo", "normal"] if denoise else ["radiance"]
+        try:
+            readback = ex.read_later([images[slot] for slot in wanted])
+        except (RuntimeError, ValueError) as exc:
+            self.error = f"reading the accumulation back failed: {exc}"
+            log.error("%s", self.error)
+            self._asked = False
+            return
+        display = self.renderer.display_transform() if denoise else None
+        self._reading = _Reading(readback, now, {s: images[s] for s in wanted}, display)
+        if denoise:
+            self._asked = False
+            self._submitted = now
 
-    def _collect(self) -> None:
+    def _collect_reading(self, now: Accumulation) -> None:
+        reading = self._reading
+        if reading is None:
+            return
+        if not reading.tag.same_as(now):
+            self._drop_reading()  # the view moved on: that accumulation is gone
+            return
+        if not reading.readback.ready():
+            return
+        self._reading = None
+        # float16 AOVs stay float16 here: the denoiser widens them on its worker
+        images = reading.readback.result(widen=False)
+        got = {slot: images[name] for slot, name in reading.images.items()}
+        self._count_rejected(reading.tag, got["radiance"])
+        if reading.display is not None:
+            self._submit(reading, got)
+
+    def _count_rejected(self, tag: Accumulation, radiance: np.ndarray) -> None:
+        from himalaya.app.pt_output import rejected_samples
+
+        self.rejected = rejected_samples(radiance, tag.samples)
+        self.clamp = float(self._param("clamp", 0.0))
+        self._checked = tag
+
+    def _submit(self, reading: _Reading, got: dict[str, np.ndarray]) -> None:
+        try:
+            if self._denoiser is None:
+                from himalaya.scene.denoise import BackgroundDenoiser
+
+                self._denoiser = BackgroundDenoiser()
+            self._denoiser.submit(got["radiance"][..., :3], got["albedo"][..., :3],
+                                  got["normal"][..., :3], tag=reading.tag,
+                                  then=reading.display, owned=True)
+        except (RuntimeError, ImportError, ValueError) as exc:
+            self.error = f"denoising failed: {exc}"
+            log.error("%s", self.error)
+
+    def _drop_reading(self) -> None:
+        if self._reading is not None:
+            self._reading.readback.discard()
+            self._reading = None
+
+    def _collect_denoised(self) -> None:
         if self._denoiser is None:
             return
         try:
@@ -181,20 +236,17 @@ class PathTracingMonitor:
         if result is not None:
             self._show(*result)
 
-    def _show(self, tag: Accumulation, clean: np.ndarray) -> None:
-        now = self.current()
-        if (tag.executor, tag.epoch) != (now.executor, now.epoch):
+    def _show(self, tag: Accumulation, pixels: np.ndarray) -> None:
+        """``pixels``: the denoised frame, tonemapped for display by the worker."""
+        from himalaya.passes.ui.imgui_backend import backend
+
+        if not tag.same_as(self.current()):
             return  # the view moved on while OIDN worked
-        pixels = self.renderer.to_display(clean)
         h, w = pixels.shape[:2]
-        if self._image is None or self._image.size != (w, h):
-            if self._image is not None:
-                self._image.destroy()
-            self._image = DenoisedImage(self.renderer.ctx, (w, h))
-        self._image.upload(pixels)
+        if self._texture is None or self._texture.size != (w, h):
+            if self._texture is not None:
+                self._texture.release()
+            self._texture = backend(self.renderer.ctx).user_texture("pt_denoised", w, h)
+        self._texture.set(pixels)
         self._shown = tag
         self.error = None
-
-
-def _restarted(old: Accumulation, new: Accumulation) -> bool:
-    return (old.executor, old.epoch) != (new.executor, new.epoch) or new.samples < old.samples
