@@ -96,14 +96,20 @@ class ImageCopy:
     def texels(self, *, widen: bool = True) -> np.ndarray:
         """The copied texels (float16 as float32 when ``widen``); the recorded copy must
         have run. Frees the staging buffer."""
+        texels = self.view().copy()
+        self.destroy()
+        if widen and texels.dtype == np.float16:
+            texels = texels.astype(np.float32)
+        return texels
+
+    def view(self) -> np.ndarray:
+        """The copied texels in place, in the mapped staging memory (read-only, no copy);
+        valid until ``destroy``. The recorded copy must have run."""
         assert self.staging is not None, "read once"
         buf = self.ctx.resources.buffer(self.staging)
         assert buf.mapped is not None
-        texels = buf.mapped[: self.nbytes].view(self.info.dtype).copy()
-        self.destroy()
-        texels = texels.reshape(self.shape)
-        if widen and texels.dtype == np.float16:
-            texels = texels.astype(np.float32)
+        texels = buf.mapped[: self.nbytes].view(self.info.dtype).reshape(self.shape)
+        texels.flags.writeable = False
         return texels
 
     def destroy(self, after: int | None = None) -> None:

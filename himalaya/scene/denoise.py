@@ -275,6 +275,12 @@ class _Job:
     normal: np.ndarray | None
     tag: Hashable
     then: Callable[[np.ndarray], np.ndarray] | None = None
+    done: Callable[[], None] | None = None
+
+
+def _finished(job: _Job | None) -> None:
+    if job is not None and job.done is not None:
+        job.done()
 
 
 class BackgroundDenoiser:
@@ -328,7 +334,7 @@ class BackgroundDenoiser:
     def submit(self, color: np.ndarray, albedo: np.ndarray | None = None,
                normal: np.ndarray | None = None, tag: Hashable = None, *,
                then: Callable[[np.ndarray], np.ndarray] | None = None,
-               owned: bool = False) -> None:
+               owned: bool = False, done: Callable[[], None] | None = None) -> None:
         """Queues a frame, replacing any queued one that has not started.
 
         Shapes are checked here (ValueError/TypeError at the call site). The arrays are
@@ -336,7 +342,10 @@ class BackgroundDenoiser:
         ``owned`` hands them over instead (the caller never touches them again), which
         saves the copy on the caller's thread. ``then`` runs on the worker on the
         denoised image, and its return value is the result (e.g. tonemapping it for
-        display, which would otherwise cost the caller's thread as much again).
+        display, which would otherwise cost the caller's thread as much again). ``done``
+        is called once the job no longer reads its arrays: denoised, failed, or dropped
+        for a newer one (on the worker or the calling thread); with ``owned`` it lets the
+        caller free memory the arrays view.
         """
         _validate(color, albedo, normal, self._quality)
 
@@ -344,17 +353,18 @@ class BackgroundDenoiser:
             return a if a is None or owned else np.array(a, copy=True)
 
         job = _Job(take(color), take(albedo), take(normal), tag,  # type: ignore[arg-type]
-                   then)
+                   then, done)
         with self._cond:
             if self._closed:
                 raise RuntimeError("BackgroundDenoiser is closed")
             self._submitted += 1
-            if self._pending is not None:
+            dropped, self._pending = self._pending, job
+            if dropped is not None:
                 self._dropped += 1
-            self._pending = job
             if not self._busy:
                 self._busy = True
                 self._pool.submit(self._drain)
+        _finished(dropped)
 
     def _drain(self) -> None:
         # One long-lived task per burst instead of one future per submission, so superseded
@@ -373,11 +383,13 @@ class BackgroundDenoiser:
                 if job.then is not None:
                     image = job.then(image)
             except Exception as exc:  # surfaced on the caller's thread, not lost here
+                _finished(job)
                 with self._cond:
                     self._completed += 1
                     self._error = exc
                     self._cond.notify_all()
                 continue
+            _finished(job)
             with self._cond:
                 self._completed += 1
                 self._result = (job.tag, image)
@@ -417,9 +429,10 @@ class BackgroundDenoiser:
             if self._closed:
                 return
             self._closed = True
-            if self._pending is not None:
+            dropped, self._pending = self._pending, None
+            if dropped is not None:
                 self._dropped += 1
-                self._pending = None
+        _finished(dropped)
         self._pool.shutdown(wait=True)
 
     def __enter__(self) -> BackgroundDenoiser:

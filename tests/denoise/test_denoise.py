@@ -279,13 +279,39 @@ def test_background_then_runs_on_the_worker_and_owned_arrays_are_not_copied(smoo
         return (np.clip(image, 0.0, 1.0) * 255.0).astype(np.uint8)
 
     color = noisy.copy()
+    done: list[str] = []
     with BackgroundDenoiser(gated) as bg:
-        bg.submit(color, albedo, normal, tag="owned", then=to_display, owned=True)
+        bg.submit(color, albedo, normal, tag="owned", then=to_display, owned=True,
+                  done=lambda: done.append(threading.current_thread().name))
         got = bg.wait(timeout=10.0)
     assert got is not None and got[0] == "owned" and got[1].dtype == np.uint8
     assert threads and threads[0].startswith("himalaya-denoise")
     assert gated.inputs[0] is color  # handed over, not copied
+    assert len(done) == 1 and done[0].startswith("himalaya-denoise")
     gated.close()
+
+
+def test_background_done_is_called_once_for_every_job_denoised_failed_or_dropped() -> None:
+    gated = GatedDenoiser()
+    done: list[str] = []
+    bg = BackgroundDenoiser(gated)
+    image = np.ones((16, 16, 3), np.float32)
+    bg.submit(image, tag="running", done=lambda: done.append("running"))
+    assert gated.started.wait(10.0)
+    bg.submit(image, tag="dropped", done=lambda: done.append("dropped"))
+    bg.submit(image, tag="closed", done=lambda: done.append("closed"))
+    assert done == ["dropped"]  # superseded before it started: at once
+    gated.release.set()
+    bg.close()  # the queued one is dropped, the running one finishes
+    assert sorted(done) == ["closed", "dropped", "running"]
+    gated.close()
+    failing = Denoiser()
+    failing.close()
+    with BackgroundDenoiser(failing) as bg:
+        bg.submit(image, tag="fails", done=lambda: done.append("fails"))
+        with pytest.raises(RuntimeError):
+            bg.wait(timeout=10.0)
+    assert done[-1] == "fails"
 
 
 def test_background_errors_surface_on_the_callers_thread() -> None:

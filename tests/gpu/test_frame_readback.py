@@ -68,6 +68,23 @@ def test_several_readbacks_of_one_frame_and_each_is_read_once(vk_ctx):
         third.discard()
 
 
+def test_views_read_the_copies_in_place_until_released(vk_ctx):
+    live = vk_ctx.resources.live_count()
+    with executor(vk_ctx, "temporal") as ex:
+        ex.render(2)
+        expected = ex.readback("accum")
+        later = ex.read_later(["accum"])
+        ex.render(1)
+        later.wait()
+        view = later.views()["accum"]
+        assert view.dtype == np.float16 and not view.flags.writeable
+        np.testing.assert_array_equal(view.astype(np.float32), expected)
+        later.release()
+        with pytest.raises(RuntimeError, match="already read"):
+            later.views()
+    assert vk_ctx.resources.live_count() == live
+
+
 def test_a_discarded_readback_frees_its_memory(vk_ctx):
     live = vk_ctx.resources.live_count()
     with executor(vk_ctx, "temporal") as ex:

@@ -60,3 +60,19 @@ def test_bench_pt_json(shared_ctx, capsys):
     assert {"mpaths_per_s", "width", "height", "max_bounces"} <= set(result)
     assert result["width"] == 16 and result["max_bounces"] == 2
     assert result["mpaths_per_s"] > 0
+
+
+@pytest.mark.gpu
+def test_bench_readback_json(shared_ctx, capsys):
+    assert main(["bench", "readback", "--size", "16x16", "--repeat", "1", "--format",
+                 "json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert (result["width"], result["height"]) == (16, 16)
+    for key in ("blocking_ms", "read_later_request_ms", "read_later_pickup_ms"):
+        assert result[key] > 0, key
+
+
+def test_bench_readback_refuses_a_pipeline_without_a_path_tracer(capsys):
+    raster = Path(__file__).resolve().parents[2] / "pipelines" / "raster.yaml"
+    assert main(["bench", "readback", "--pipeline", str(raster), "--size", "16x16"]) == 2
+    assert "has no path-tracing pass" in capsys.readouterr().err

@@ -64,8 +64,11 @@ def test_denoising_never_waits_for_the_gpu_or_oidn(renderer, monkeypatch):
     def no_waiting(*_a, **_k):
         raise AssertionError("the render loop waited")
 
+    from himalaya.passes.ui import imgui_backend
+
     m = PathTracingMonitor(renderer)
     renderer.set("trace", target_samples=0)
+    live = renderer.ctx.resources.live_count()
     try:
         renderer.executor.render(2)
         with monkeypatch.context() as patch:
@@ -78,6 +81,9 @@ def test_denoising_never_waits_for_the_gpu_or_oidn(renderer, monkeypatch):
         assert took >= 1 and m.denoised_samples == 2 and m.samples == 2 + took
     finally:
         m.close()
+    imgui_backend.shutdown(renderer.ctx)
+    # the readbacks the worker read in place, and the texture, are gone
+    assert renderer.ctx.resources.live_count() == live
 
 
 @pytest.mark.gpu

@@ -2,15 +2,17 @@
 OIDN denoising, none of which makes the render loop wait.
 
 The accumulation is read back with ``Executor.read_later``: copies made on the GPU right
-after a frame, picked up by a later frame once they are done. OIDN and the tonemapping
-of its result run on the denoiser's worker thread, and the denoised image is uploaded
-inside the next overlay frame (an ImGui user texture). What remains on the render thread
-is the copy out of the mapped readback memory and the rejected-sample sum.
+after a frame, picked up by a later frame once they are done. The denoiser's worker
+reads them in place, in the mapped readback memory, and that memory is freed once it is
+done with them. OIDN and the tonemapping of its result run on that worker, and the
+denoised image is uploaded inside the next overlay frame (an ImGui user texture). What
+remains on the render thread is the rejected-sample sum.
 """
 
 from __future__ import annotations
 
 import logging
+from collections import deque
 from dataclasses import dataclass
 from typing import Any
 
@@ -57,6 +59,9 @@ class PathTracingMonitor:
         self._submitted: Accumulation | None = None  # the last accumulation sent to OIDN
         self._reading: _Reading | None = None
         self._asked = False  # "denoise now" waits for the readback in flight
+        # readbacks the denoiser has finished reading (appended on its worker thread),
+        # freed here on the render thread
+        self._finished: deque[Any] = deque()
         self.error: str | None = None
 
     # -- state ------------------------------------------------------------------------------
@@ -118,6 +123,7 @@ class PathTracingMonitor:
         count now and then, a denoise when asked or due), pick up a denoised image."""
         if not self.active:
             self._drop_reading()
+            self._free_finished()
             return
         now = self.current()
         self._collect_reading(now)
@@ -152,14 +158,16 @@ class PathTracingMonitor:
                 self._collect_reading(self.current())
         if self._denoiser is not None:
             result = self._denoiser.wait(timeout)
+            self._free_finished()
             if result is not None:
                 self._show(*result)
 
     def close(self) -> None:
         self._drop_reading()
         if self._denoiser is not None:
-            self._denoiser.close()
+            self._denoiser.close()  # the running job finishes; a queued one is dropped
             self._denoiser = None
+        self._free_finished()
         if self._texture is not None:
             self._texture.release()
             self._texture = None
@@ -193,12 +201,11 @@ class PathTracingMonitor:
         if not reading.readback.ready():
             return
         self._reading = None
-        # float16 AOVs stay float16 here: the denoiser widens them on its worker
-        images = reading.readback.result(widen=False)
-        got = {slot: images[name] for slot, name in reading.images.items()}
+        views = reading.readback.views()
+        got = {slot: views[name] for slot, name in reading.images.items()}
         self._count_rejected(reading.tag, got["radiance"])
-        if reading.display is not None:
-            self._submit(reading, got)
+        if reading.display is None or not self._submit(reading, got):
+            reading.readback.release()
 
     def _count_rejected(self, tag: Accumulation, radiance: np.ndarray) -> None:
         from himalaya.app.pt_output import rejected_samples
@@ -207,7 +214,9 @@ class PathTracingMonitor:
         self.clamp = float(self._param("clamp", 0.0))
         self._checked = tag
 
-    def _submit(self, reading: _Reading, got: dict[str, np.ndarray]) -> None:
+    def _submit(self, reading: _Reading, got: dict[str, np.ndarray]) -> bool:
+        """Hand the AOVs, in place, to the denoiser; True when it took them (it then says
+        when it is done with them)."""
         try:
             if self._denoiser is None:
                 from himalaya.scene.denoise import BackgroundDenoiser
@@ -215,10 +224,17 @@ class PathTracingMonitor:
                 self._denoiser = BackgroundDenoiser()
             self._denoiser.submit(got["radiance"][..., :3], got["albedo"][..., :3],
                                   got["normal"][..., :3], tag=reading.tag,
-                                  then=reading.display, owned=True)
+                                  then=reading.display, owned=True,
+                                  done=lambda: self._finished.append(reading.readback))
         except (RuntimeError, ImportError, ValueError) as exc:
             self.error = f"denoising failed: {exc}"
             log.error("%s", self.error)
+            return False
+        return True
+
+    def _free_finished(self) -> None:
+        while self._finished:
+            self._finished.popleft().release()
 
     def _drop_reading(self) -> None:
         if self._reading is not None:
@@ -226,6 +242,7 @@ class PathTracingMonitor:
             self._reading = None
 
     def _collect_denoised(self) -> None:
+        self._free_finished()
         if self._denoiser is None:
             return
         try:

@@ -37,6 +37,19 @@ class FrameReadback:
         self.copies = {}
         return out
 
+    def views(self) -> dict[str, np.ndarray]:
+        """The images in place, in the mapped readback memory (read-only, float16 kept):
+        no copy on the caller's thread; valid until ``release``. Only once ``ready``."""
+        if not self.copies:
+            raise RuntimeError("this readback was already read or discarded")
+        if not self.ready():
+            raise RuntimeError("the readback has not finished on the GPU (poll ready())")
+        return {name: copy.view() for name, copy in self.copies.items()}
+
+    def release(self) -> None:
+        """Free the copies (after ``views``: nothing may read those views any more)."""
+        self.discard()
+
     def discard(self) -> None:
         """Drop it unread; its memory goes once the GPU has made the copies."""
         for copy in self.copies.values():
