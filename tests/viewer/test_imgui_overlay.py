@@ -3,6 +3,7 @@ the 1.92 texture protocol (create, update, destroy) and no GPU object left behin
 
 from __future__ import annotations
 
+import contextlib
 import textwrap
 from pathlib import Path
 
@@ -129,18 +130,32 @@ def _check_window(screen: np.ndarray, ldr: np.ndarray) -> None:
     assert ((body > 200).all(-1)).sum() > 20  # white glyphs on the dark window
 
 
-@pytest.mark.gpu
-def test_draws_imgui_and_follows_the_texture_protocol(vk_ctx):
-    ctx = vk_ctx
+@contextlib.contextmanager
+def imgui_context(ctx):
+    """An ImGui context set up for our backend; afterwards the backend is shut down and
+    every GPU object it made is gone."""
     live, bindless = ctx.resources.live_count(), ctx.descriptors.bindless.texture_count
     context = imgui.create_context()
     try:
         io = imgui.get_io()
         io.set_ini_filename(None)
         imgui_backend.configure_io(io, ctx)
+        yield imgui_backend.backend(ctx)
+    finally:
+        imgui_backend.shutdown(ctx)
+        imgui.destroy_context(context)
+    assert ctx.resources.live_count() == live
+    assert ctx.descriptors.bindless.texture_count == bindless
+
+
+@pytest.mark.gpu
+def test_draws_imgui_and_follows_the_texture_protocol(vk_ctx):
+    ctx = vk_ctx
+    bindless = ctx.descriptors.bindless.texture_count
+    with imgui_context(ctx) as backend:
+        io = imgui.get_io()
         assert io.backend_flags & imgui.BackendFlags_.renderer_has_textures
         assert io.backend_flags & imgui.BackendFlags_.renderer_has_vtx_offset
-        backend = imgui_backend.backend(ctx)
         with executor(ctx) as ex:
             # a context between new_frame() and render() has no draw data: background only
             imgui.get_io().display_size = SIZE
@@ -203,32 +218,15 @@ def test_draws_imgui_and_follows_the_texture_protocol(vk_ctx):
         # ImGui keeps the pixels, so it would ask for the texture again (SetStatus turns
         # Destroyed into WantCreate)
         assert font.tex_id == 0 and font.status == imgui.ImTextureStatus.want_create
-    finally:
-        imgui.destroy_context(context)
-        imgui_backend.shutdown(ctx)  # safe twice
-    assert ctx.resources.live_count() == live
-    assert ctx.descriptors.bindless.texture_count == bindless
-
 
 @pytest.mark.gpu
 def test_a_texture_too_large_for_the_staging_ring_has_its_own_buffer(vk_ctx, monkeypatch):
-    ctx = vk_ctx
-    live = ctx.resources.live_count()
-    monkeypatch.setattr(ctx.staging, "capacity", 64 * 1024)  # the atlas is 256 KiB
-    context = imgui.create_context()
-    try:
-        io = imgui.get_io()
-        io.set_ini_filename(None)
-        imgui_backend.configure_io(io)
-        with executor(ctx, "rgba8") as ex:
-            for _ in range(3):  # the staging buffer goes once the next frame records
-                _ui_frame("Himalaya 123")
-                ex.render_frame()
-            _check_window(ex.readback(), ex.readback("ldr"))
-    finally:
-        imgui_backend.shutdown(ctx)
-        imgui.destroy_context(context)
-    assert ctx.resources.live_count() == live
+    monkeypatch.setattr(vk_ctx.staging, "capacity", 64 * 1024)  # the atlas is 256 KiB
+    with imgui_context(vk_ctx), executor(vk_ctx, "rgba8") as ex:
+        for _ in range(3):  # the staging buffer goes once the next frame records
+            _ui_frame("Himalaya 123")
+            ex.render_frame()
+        _check_window(ex.readback(), ex.readback("ldr"))
 
 
 @pytest.mark.gpu
@@ -273,13 +271,8 @@ def test_a_user_texture_is_uploaded_inside_the_next_overlay_frame(vk_ctx):
     nothing; the next overlay frame uploads it before drawing (sync validation checks the
     update while the frame before still samples the old contents)."""
     ctx = vk_ctx
-    live, bindless = ctx.resources.live_count(), ctx.descriptors.bindless.texture_count
-    context = imgui.create_context()
-    try:
-        io = imgui.get_io()
-        io.set_ini_filename(None)
-        imgui_backend.configure_io(io, ctx)
-        backend = imgui_backend.backend(ctx)
+    bindless = ctx.descriptors.bindless.texture_count
+    with imgui_context(ctx) as backend:
         w, h = SIZE
         texture = backend.user_texture("test", w, h)
         assert not texture.drawable and texture.size == SIZE
@@ -306,8 +299,3 @@ def test_a_user_texture_is_uploaded_inside_the_next_overlay_frame(vk_ctx):
             _ui_frame("Himalaya")
             ex.render_frame()  # collects the released texture
             assert ctx.descriptors.bindless.texture_count == bindless + 1  # the font only
-    finally:
-        imgui_backend.shutdown(ctx)
-        imgui.destroy_context(context)
-    assert ctx.resources.live_count() == live
-    assert ctx.descriptors.bindless.texture_count == bindless

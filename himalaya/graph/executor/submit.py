@@ -70,7 +70,6 @@ class FrameSubmitter:
     # -- submitting ---------------------------------------------------------------------------
 
     def _build_submits(self) -> None:
-        ffi = vk.ffi
         self._submits: dict[tuple[int, int], tuple[Any, Any, Any, list[tuple[str, int]]]] = {}
         queues = {s.queue for s in self.plan.segments}
         for seg in self.plan.segments:
@@ -79,29 +78,15 @@ class FrameSubmitter:
             if self._first_on_queue[seg.queue] == seg.index:
                 waits += [(q, -1) for q in sorted(queues) if q != seg.queue]
             for slot in range(self.slots):
-                cmd_info = ffi.new("VkCommandBufferSubmitInfo*")
-                cmd_info.sType = vk.VK_STRUCTURE_TYPE_COMMAND_BUFFER_SUBMIT_INFO
-                cmd_info.commandBuffer = self.cmds[(seg.index, slot)]
                 # one spare entry each for a presentation's binary semaphores
-                wait_infos = ffi.new("VkSemaphoreSubmitInfo[]", len(waits) + 1)
+                info, keep, wait_infos, signal = _submit_info(
+                    self.cmds[(seg.index, slot)], len(waits) + 1, 2)
                 for i, (q, _) in enumerate(waits):
-                    w = wait_infos[i]
-                    w.sType = vk.VK_STRUCTURE_TYPE_SEMAPHORE_SUBMIT_INFO
-                    w.semaphore = self.timelines[q].semaphore
-                    w.stageMask = vk.VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT
-                signal = ffi.new("VkSemaphoreSubmitInfo[2]")
-                signal[0].sType = vk.VK_STRUCTURE_TYPE_SEMAPHORE_SUBMIT_INFO
+                    wait_infos[i].semaphore = self.timelines[q].semaphore
                 signal[0].semaphore = self.timelines[seg.queue].semaphore
-                signal[0].stageMask = vk.VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT
-                info = ffi.new("VkSubmitInfo2*")
-                info.sType = vk.VK_STRUCTURE_TYPE_SUBMIT_INFO_2
-                info.commandBufferInfoCount = 1
-                info.pCommandBufferInfos = cmd_info
                 info.waitSemaphoreInfoCount = len(waits)
-                info.pWaitSemaphoreInfos = wait_infos
                 info.signalSemaphoreInfoCount = 1
-                info.pSignalSemaphoreInfos = signal
-                self._submits[(seg.index, slot)] = (info, (cmd_info, wait_infos), signal, waits)
+                self._submits[(seg.index, slot)] = (info, keep, signal, waits)
 
     def submit(self, slot: int, present: Any = None) -> None:
         """``present``: a PresentSync whose binary semaphores the frame waits for (the
@@ -159,36 +144,20 @@ class FrameSubmitter:
         """Submit ``begin_after_frame``'s command buffer on the graphics queue, after the
         frame's last work on every queue; the next frame waits for it on every queue too.
         Returns the graphics timeline value it signals."""
-        ffi = vk.ffi
         cmd = self._after[slot][self._after_used[slot]]
         vk.check(vk.lib.vkEndCommandBuffer(cmd), "vkEndCommandBuffer")
         others = [(self.timelines[q], v) for q, v in sorted(self._last_values.items())
                   if q != "graphics"]
-        waits = ffi.new("VkSemaphoreSubmitInfo[]", max(1, len(others)))
+        info, _keep, waits, signal = _submit_info(cmd, max(1, len(others)), 1)
         for w, (timeline, value) in zip(waits, others, strict=False):
-            w.sType = vk.VK_STRUCTURE_TYPE_SEMAPHORE_SUBMIT_INFO
             w.semaphore = timeline.semaphore
             w.value = value
-            w.stageMask = vk.VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT
-        value = self.ctx.timeline.next()
-        signal = ffi.new("VkSemaphoreSubmitInfo*")
-        signal.sType = vk.VK_STRUCTURE_TYPE_SEMAPHORE_SUBMIT_INFO
-        signal.semaphore = self.ctx.timeline.semaphore
-        signal.value = value
-        signal.stageMask = vk.VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT
-        cmd_info = ffi.new("VkCommandBufferSubmitInfo*")
-        cmd_info.sType = vk.VK_STRUCTURE_TYPE_COMMAND_BUFFER_SUBMIT_INFO
-        cmd_info.commandBuffer = cmd
-        info = ffi.new("VkSubmitInfo2*")
-        info.sType = vk.VK_STRUCTURE_TYPE_SUBMIT_INFO_2
-        info.commandBufferInfoCount = 1
-        info.pCommandBufferInfos = cmd_info
         info.waitSemaphoreInfoCount = len(others)
-        info.pWaitSemaphoreInfos = waits
-        info.signalSemaphoreInfoCount = 1
-        info.pSignalSemaphoreInfos = signal
+        value = self.ctx.timeline.next()
+        signal[0].semaphore = self.ctx.timeline.semaphore
+        signal[0].value = value
         queue = self.ctx.queues[QUEUE_ROLE["graphics"]].handle
-        vk.check(vk.lib.vkQueueSubmit2(queue, 1, info, ffi.NULL), "vkQueueSubmit2")
+        vk.check(vk.lib.vkQueueSubmit2(queue, 1, info, vk.ffi.NULL), "vkQueueSubmit2")
         self._last_values["graphics"] = value
         self.pending[slot].append((self.ctx.timeline, value))
         self._after_used[slot] += 1
@@ -222,3 +191,27 @@ class FrameSubmitter:
         for t in self._own:
             t.destroy()
         self.cmds.clear()
+
+
+def _submit_info(cmd: Any, waits: int, signals: int) -> tuple[Any, Any, Any, Any]:
+    """A VkSubmitInfo2 of one command buffer with ``waits`` and ``signals`` semaphore
+    entries at every stage (the caller sets semaphores, values and counts); returns
+    (info, what must stay alive with it, wait entries, signal entries)."""
+    ffi = vk.ffi
+    cmd_info = ffi.new("VkCommandBufferSubmitInfo*")
+    cmd_info.sType = vk.VK_STRUCTURE_TYPE_COMMAND_BUFFER_SUBMIT_INFO
+    cmd_info.commandBuffer = cmd
+    wait_infos = ffi.new("VkSemaphoreSubmitInfo[]", waits)
+    signal_infos = ffi.new("VkSemaphoreSubmitInfo[]", signals)
+    for entry in (*wait_infos, *signal_infos):
+        entry.sType = vk.VK_STRUCTURE_TYPE_SEMAPHORE_SUBMIT_INFO
+        entry.stageMask = vk.VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT
+    info = ffi.new("VkSubmitInfo2*")
+    info.sType = vk.VK_STRUCTURE_TYPE_SUBMIT_INFO_2
+    info.commandBufferInfoCount = 1
+    info.pCommandBufferInfos = cmd_info
+    info.waitSemaphoreInfoCount = waits
+    info.pWaitSemaphoreInfos = wait_infos
+    info.signalSemaphoreInfoCount = signals
+    info.pSignalSemaphoreInfos = signal_infos
+    return info, (cmd_info, wait_infos, signal_infos), wait_infos, signal_infos
