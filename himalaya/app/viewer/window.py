@@ -26,6 +26,16 @@ PRESSED_KEYS = {"F": "frame", "C": "next_camera", "F1": "toggle_ui", "F12": "scr
                 "V": "toggle_vsync", "ESCAPE": "quit"}
 
 
+# GLFW stays initialised while any Window is open: terminating it would destroy the
+# other windows of the process too
+_open_windows = 0
+
+
+def _terminate_unless_used(glfw: Any) -> None:
+    if _open_windows == 0:
+        glfw.terminate()
+
+
 def has_display() -> bool:
     return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
@@ -61,14 +71,16 @@ class Window:
         if not glfw.init():
             raise NoDisplayError("GLFW could not initialise a display connection")
         if not glfw.vulkan_supported():
-            glfw.terminate()
+            _terminate_unless_used(glfw)
             raise NoDisplayError("GLFW found no Vulkan loader able to present to a window")
         glfw.window_hint(glfw.CLIENT_API, glfw.NO_API)
         glfw.window_hint(glfw.RESIZABLE, glfw.TRUE)
         self.handle = glfw.create_window(size[0], size[1], title, None, None)
         if not self.handle:
-            glfw.terminate()
+            _terminate_unless_used(glfw)
             raise NoDisplayError("GLFW could not create a window")
+        global _open_windows
+        _open_windows += 1
         self._pending = _Pending()
         self._keys = {getattr(glfw, f"KEY_{k}"): v for k, v in HELD_KEYS.items()}
         self._presses = {getattr(glfw, f"KEY_{k}"): v for k, v in PRESSED_KEYS.items()}
@@ -159,10 +171,12 @@ class Window:
         return frame
 
     def destroy(self) -> None:
+        global _open_windows
         if self.handle is not None:
             self._glfw.destroy_window(self.handle)
             self.handle = None
-            self._glfw.terminate()
+            _open_windows -= 1
+            _terminate_unless_used(self._glfw)
 
     # -- callbacks ------------------------------------------------------------------------
 
