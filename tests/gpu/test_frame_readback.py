@@ -123,3 +123,4 @@ def test_a_readback_after_async_compute_and_the_next_frame(vk_ctx):
         ex.render(2)
         expected = ex.readback()
     np.testing.assert_array_equal(got[ex.plan.outputs[0]], expected)
+

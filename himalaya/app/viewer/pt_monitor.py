@@ -24,13 +24,15 @@ log = logging.getLogger("himalaya.viewer")
 @dataclass(frozen=True)
 class Accumulation:
     """Which accumulation an image belongs to: a new one starts at every history reset
-    and every rebuild (the executor's history epoch), and with every new executor."""
+    and every rebuild, and with every new executor (the executor's history epoch is
+    unique in the process; ``executor`` is its id, for reading)."""
 
     executor: int
     epoch: int
     samples: int
 
     def same_as(self, other: Accumulation) -> bool:
+        # not by executor id alone: a new executor may reuse a destroyed one's id
         return (self.executor, self.epoch) == (other.executor, other.epoch)
 
 

@@ -8,6 +8,7 @@ GlobalUBO write, a submit and a read of the previous timestamps.
 
 from __future__ import annotations
 
+import itertools
 import logging
 import time
 from collections.abc import Sequence
@@ -59,6 +60,7 @@ from himalaya.rhi.transfer import ImageCopy
 
 log = logging.getLogger(__name__)
 FRAMES_IN_FLIGHT = 2
+_HISTORY_EPOCHS = itertools.count(1)
 PASS_COLORS = {"graphics": (0.4, 0.6, 1.0, 1.0), "compute": (0.4, 1.0, 0.5, 1.0)}
 
 
@@ -93,7 +95,8 @@ class Executor:
         self.camera = camera
         self._written_camera: Any = None
         self._history_base = 0  # frame since which histories accumulate
-        # counts history restarts (resets and rebuilds): names one accumulation
+        # names one accumulation: a new value at every history restart (reset, rebuild),
+        # unique in the process, so no two executors ever share one
         self.history_epoch = 0
         self.frame = 0  # frames since the last rebuild: the history is valid when > 0
         self.total_frames = 0
@@ -253,7 +256,7 @@ class Executor:
         """From the next frame on, history reads see no valid history (history_frames 0).
         The images keep their roles: only the count restarts."""
         self._history_base = self.frame
-        self.history_epoch += 1
+        self.history_epoch = next(_HISTORY_EPOCHS)
 
     def wait_idle(self) -> None:
         if self._submitter is not None:
@@ -410,7 +413,7 @@ class Executor:
         self._record()
         self.frame = 0
         self._history_base = 0
-        self.history_epoch += 1
+        self.history_epoch = next(_HISTORY_EPOCHS)
         self.rebuilds += 1
         log.info("built plan %s: %d passes, %d barriers, %d resources", plan.pipeline,
                  len(plan.passes), len(plan.barriers), len(plan.resources))
