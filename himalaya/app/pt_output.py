@@ -9,7 +9,8 @@ import numpy as np
 def rejected_samples(radiance: np.ndarray, samples: int) -> int:
     """The radiance image's alpha counts the accepted samples of each pixel."""
     h, w = radiance.shape[:2]
-    return round(samples * w * h - float(radiance[..., 3].sum()))
+    # summed in float64: a float32 sum over a 720p frame at 1024 spp steps by 64
+    return round(samples * w * h - float(radiance[..., 3].sum(dtype=np.float64)))
 
 
 def aces_fitted(c: np.ndarray) -> np.ndarray:

@@ -53,6 +53,8 @@ class Resource:
     readers: tuple[str, ...]
     # "concurrent" when passes on two queue families use it within one level
     sharing: str = "exclusive"
+    # the queue of its last use in a frame (what owns an exclusive resource afterwards)
+    final_queue: str | None = None
     # layout at the start of a frame of the image in the current role and, for temporal
     # resources, in the history role: where the executor puts images before frame 0
     entry_layouts: tuple[str | None, str | None] = (None, None)

@@ -378,18 +378,20 @@ class BackgroundDenoiser:
                     self._cond.notify_all()
                     return
             try:
-                image = self._denoiser.denoise(job.color, albedo=job.albedo, normal=job.normal,
-                                               hdr=self._hdr, quality=self._quality)
-                if job.then is not None:
-                    image = job.then(image)
+                try:
+                    image = self._denoiser.denoise(job.color, albedo=job.albedo,
+                                                   normal=job.normal, hdr=self._hdr,
+                                                   quality=self._quality)
+                    if job.then is not None:
+                        image = job.then(image)
+                finally:
+                    _finished(job)
             except Exception as exc:  # surfaced on the caller's thread, not lost here
-                _finished(job)
                 with self._cond:
                     self._completed += 1
                     self._error = exc
                     self._cond.notify_all()
                 continue
-            _finished(job)
             with self._cond:
                 self._completed += 1
                 self._result = (job.tag, image)

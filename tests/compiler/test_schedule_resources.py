@@ -104,6 +104,25 @@ def test_a_pass_recorded_every_frame_runs_last_in_a_segment_of_its_own():
     assert all(not s.dynamic for s in plan.segments if "ui" not in s.passes)
 
 
+def test_each_resource_knows_the_queue_of_its_last_use():
+    """What owns an exclusive resource between frames (read_later copies on graphics)."""
+    plan = compile_yaml(GRAPHICS_AND_COMPUTE.replace("outputs: [out]", "outputs: [out, ao]"),
+                        async_compute=True)
+    assert plan.pass_("noise").queue == "async_compute"
+    final = {r.name: (r.final_queue, r.sharing) for r in plan.resources}
+    assert final["hdr"] == ("graphics", "exclusive")
+    assert final["ao"] == ("graphics", "exclusive")  # join, on graphics, reads it last
+    plan = compile_yaml("""
+        pipeline: mixed
+        passes:
+          draw: {type: raster, writes: {color: hdr, depth: depth}}
+          noise: {type: gen, writes: {out: ao}}
+        outputs: [hdr, ao]
+    """, async_compute=True)
+    assert plan.pass_("noise").queue == "async_compute"
+    assert plan.resource("ao").final_queue == "async_compute"
+
+
 def test_no_async_queue_means_everything_on_graphics():
     plan = compile_yaml(GRAPHICS_AND_COMPUTE)
     assert {p.queue for p in plan.passes} == {"graphics"}

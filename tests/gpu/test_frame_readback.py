@@ -124,3 +124,24 @@ def test_a_readback_after_async_compute_and_the_next_frame(vk_ctx):
         expected = ex.readback()
     np.testing.assert_array_equal(got[ex.plan.outputs[0]], expected)
 
+
+
+def test_an_image_owned_by_the_compute_queue_at_the_end_of_the_frame_is_refused(vk_ctx):
+    from himalaya.graph.executor import Executor
+    from himalaya.graph.schema import parse_pipeline
+
+    if not vk_ctx.caps.async_compute:
+        pytest.skip("this device has no async compute queue (lavapipe has one family)")
+    doc = parse_pipeline("""
+pipeline: compute_last
+passes:
+  draw: {type: triangle, writes: {color: tri}}
+  noise: {type: pattern, params: {kind: checker}, writes: {out: checks}}
+outputs: [tri, checks]
+""", "compute_last.yaml")
+    with Executor(vk_ctx, doc, CompileOptions(viewport=(32, 32), async_compute=True)) as ex:
+        assert ex.plan.resource("checks").final_queue == "async_compute"
+        ex.render(1)
+        with pytest.raises(ValueError, match="ends the frame on the async_compute queue"):
+            ex.read_later(["checks"])
+        ex.read_later(["tri"]).discard()

@@ -111,3 +111,28 @@ def test_a_denoised_image_is_shown_only_for_its_accumulation(renderer):
         assert m.denoised_texture() is None
     finally:
         m.close()
+
+
+@pytest.mark.gpu
+def test_an_auto_denoise_due_while_a_readback_is_in_flight_follows_it(renderer,
+                                                                      monkeypatch):
+    pytest.importorskip("pyoidn")
+    from himalaya.app.viewer.pt_monitor import PathTracingMonitor
+    from himalaya.graph.executor.readback import FrameReadback
+
+    busy = [True]
+    ready = FrameReadback.ready
+    monkeypatch.setattr(FrameReadback, "ready", lambda self: not busy[0] and ready(self))
+    renderer.set("trace", target_samples=0)
+    m = PathTracingMonitor(renderer)
+    m.auto_every = 2
+    try:
+        for _ in range(2):  # the rejected-sample count of sample 1 is still in flight at 2
+            renderer.executor.render_frame()
+            m.update()
+        assert m.reading and m.samples == 2
+        busy[0] = False
+        frames_until(renderer, m, lambda: m.denoised_texture() is not None)
+        assert m.denoised_samples == 3  # the first frame after the multiple that could
+    finally:
+        m.close()

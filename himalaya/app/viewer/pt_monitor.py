@@ -133,11 +133,21 @@ class PathTracingMonitor:
             check = (self._checked is None or not self._checked.same_as(now)
                      or now.samples < self._checked.samples
                      or now.samples - self._checked.samples >= self.check_every)
-            auto = (self.auto_every > 0 and now.samples % self.auto_every == 0
-                    and self._submitted != now)
+            auto = self._auto_due(now)
             if self._asked or auto or check:
                 self._start(now, denoise=self._asked or auto)
         self._collect_denoised()
+
+    def _auto_due(self, now: Accumulation) -> bool:
+        """A multiple of ``auto_every`` samples has been passed since the last denoise of
+        this accumulation (on the first frame after it that has no readback in flight)."""
+        n = self.auto_every
+        if n <= 0 or now.samples < n:
+            return False
+        last = self._submitted
+        if last is None or not last.same_as(now):
+            return True
+        return now.samples // n > last.samples // n
 
     def denoise_now(self) -> None:
         """Denoise the accumulation as the last frame left it (once the readback in

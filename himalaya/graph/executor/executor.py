@@ -317,6 +317,12 @@ class Executor:
             if r.type == "buffer" or r.kind == "imported" or r.final_layout is None:
                 raise ValueError(f"read_later reads graph images; '{r.name}' is a {r.type} "
                                  f"({r.kind})")
+            if r.sharing == "exclusive" and r.final_queue not in (None, "graphics"):
+                # the copy runs on the graphics queue; the image's queue family owns it
+                raise ValueError(f"read_later: '{r.name}' ends the frame on the "
+                                 f"{r.final_queue} queue, whose family owns it; read an "
+                                 "image a graphics pass uses last, or compile without "
+                                 "async compute")
         cmd = self._submitter.begin_after_frame(parity)
         copies: dict[str, ImageCopy] = {}
         try:
@@ -325,11 +331,11 @@ class Executor:
                 copy = copies[r.name] = ImageCopy(
                     self.ctx, self._phys[r.name].handle(parity, False), r.final_layout)
                 copy.record(cmd)
+            value = self._submitter.submit_after_frame(parity)
         except BaseException:
             for copy in copies.values():
                 copy.destroy()
             raise
-        value = self._submitter.submit_after_frame(parity)
         return FrameReadback(self.ctx, copies, value, self.frame)
 
     def timings_ms(self) -> dict[str, float]:

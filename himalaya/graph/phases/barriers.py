@@ -89,6 +89,7 @@ def barriers(state: GraphState) -> GraphState:
             a.level == b.level and a.queue != b.queue for a in steps for b in steps
         )
         emitted: list[Barrier] = []
+        current = [s for s in steps if not s.history]
         if name == presented:
             s = _State("UNDEFINED", "graphics", write_stages=frozenset({ACQUIRE_STAGE}))
             s = _walk(name, steps, s, emitted, concurrent)
@@ -100,7 +101,6 @@ def barriers(state: GraphState) -> GraphState:
             start = _State("UNDEFINED" if res.type == "image" else None, steps[0].queue)
             end = _walk(name, steps, start, [], concurrent)
             _walk(name, steps, end, emitted, concurrent)
-            current = [s for s in steps if not s.history]
             final_layout = current[-1].access.layout if current else None
         # a role enters the frame as the role before it in the cycle left the image
         history = [s for s in steps if s.history]
@@ -109,6 +109,7 @@ def barriers(state: GraphState) -> GraphState:
         resources[name] = replace(
             res, final_layout=final_layout, sharing="concurrent" if concurrent else "exclusive",
             entry_layouts=entry,
+            final_queue=current[-1].queue if current else None,
         )
     order = {name: i for i, level in enumerate(state.levels) for name in level}
     out.sort(key=lambda b: (b.level if b.level >= 0 else 1 << 30, b.kind == "release",

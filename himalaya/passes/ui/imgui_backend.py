@@ -69,7 +69,7 @@ class UserTexture:
         self._owner = owner
         self._texture = texture
         self.pending: np.ndarray | None = None
-        self.uploaded = False  # its first upload is recorded (later ones keep the layout)
+        self.uploaded = False  # an upload has been recorded
 
     @property
     def index(self) -> int:
@@ -188,11 +188,13 @@ class ImGuiBackend:
             self._retire(texture._texture)
         self._collect_retired()
 
-    def _user_uploads(self) -> list[tuple[_Texture, np.ndarray, int, int, bool]]:
+    def _user_uploads(self) -> list[tuple[_Texture, np.ndarray, int, int, str]]:
         uploads = []
         for t in self._user:
             if t.pending is not None:
-                uploads.append((t._texture, t.pending, 0, 0, not t.uploaded))
+                # the whole image, so whatever layout an earlier upload left does not
+                # matter (nor whether that frame was ever submitted)
+                uploads.append((t._texture, t.pending, 0, 0, "replace"))
                 t.pending, t.uploaded = None, True
         return uploads
 
@@ -221,14 +223,14 @@ class ImGuiBackend:
                 # (an update of a texture we never made, e.g. after shutdown: made anew)
                 ours = self._create(tex)
                 uploads.append((ours, _texels(imgui, tex, 0, 0, tex.width, tex.height), 0, 0,
-                                True))
+                                "new"))
                 tex.set_tex_id(ours.index)
                 tex.set_status(status.ok)
             elif state == status.want_updates and ours is not None:
                 r = tex.update_rect
                 if r.w > 0 and r.h > 0:
                     uploads.append((ours, _texels(imgui, tex, r.x, r.y, r.w, r.h), r.x, r.y,
-                                    False))
+                                    "update"))
                 tex.set_status(status.ok)
             elif state == status.want_destroy:
                 if ours is not None:
@@ -253,18 +255,20 @@ class ImGuiBackend:
         return ours
 
     def _record_uploads(
-        self, cmd: Any, uploads: list[tuple[_Texture, np.ndarray, int, int, bool]]
+        self, cmd: Any, uploads: list[tuple[_Texture, np.ndarray, int, int, str]]
     ) -> None:
         res = self.ctx.resources
         before, after, copies = [], [], []
-        for tex, texels, x, y, fresh in uploads:
+        for tex, texels, x, y, mode in uploads:
             image = res.image(tex.image)
             h, w = texels.shape[:2]
             src, offset = self._staging(texels)
-            # A new image has no contents to keep; an update keeps the rest of the texture
-            # and waits for earlier frames' sampling of it (write after read).
-            src_stage, old = ("NONE", "UNDEFINED") if fresh else (
-                "FRAGMENT_SHADER", "SHADER_READ_ONLY_OPTIMAL")
+            # A new image has no contents to keep and nobody sampled it. An update keeps
+            # the rest of the texture, a replacement rewrites all of it; both wait for
+            # earlier frames' sampling of it (write after read).
+            src_stage, old = {"new": ("NONE", "UNDEFINED"),
+                              "update": ("FRAGMENT_SHADER", "SHADER_READ_ONLY_OPTIMAL"),
+                              "replace": ("FRAGMENT_SHADER", "UNDEFINED")}[mode]
             before.append(ImageBarrier(image.vk, image.aspect, src_stage, "NONE", "COPY",
                                        "TRANSFER_WRITE", old, "TRANSFER_DST_OPTIMAL"))
             after.append(ImageBarrier(image.vk, image.aspect, "COPY", "TRANSFER_WRITE",
