@@ -125,14 +125,15 @@ def test_an_auto_denoise_due_while_a_readback_is_in_flight_follows_it(renderer,
     monkeypatch.setattr(FrameReadback, "ready", lambda self: not busy[0] and ready(self))
     renderer.set("trace", target_samples=0)
     m = PathTracingMonitor(renderer)
-    m.auto_every = 2
+    m.auto_every = 4
     try:
-        for _ in range(2):  # the rejected-sample count of sample 1 is still in flight at 2
+        for _ in range(4):  # the rejected-sample count of sample 1 is still in flight at 4
             renderer.executor.render_frame()
             m.update()
-        assert m.reading and m.samples == 2
+        assert m.reading and m.samples == 4
         busy[0] = False
+        renderer.executor.wait_idle()  # that readback is done: the next update takes it
         frames_until(renderer, m, lambda: m.denoised_texture() is not None)
-        assert m.denoised_samples == 3  # the first frame after the multiple that could
+        assert m.denoised_samples == 5  # the first frame after 4 that could, not 8
     finally:
         m.close()
