@@ -123,7 +123,9 @@ def test_an_auto_denoise_due_while_a_readback_is_in_flight_follows_it(renderer,
     busy = [True]
     ready = FrameReadback.ready
     monkeypatch.setattr(FrameReadback, "ready", lambda self: not busy[0] and ready(self))
-    renderer.set("trace", target_samples=0)
+    # the accumulation stops at 6: the next multiple (8) never comes, so only a denoise
+    # that follows the readback in flight can happen at all
+    renderer.set("trace", target_samples=6)
     m = PathTracingMonitor(renderer)
     m.auto_every = 4
     try:
@@ -134,6 +136,6 @@ def test_an_auto_denoise_due_while_a_readback_is_in_flight_follows_it(renderer,
         busy[0] = False
         renderer.executor.wait_idle()  # that readback is done: the next update takes it
         frames_until(renderer, m, lambda: m.denoised_texture() is not None)
-        assert m.denoised_samples == 5  # the first frame after 4 that could, not 8
+        assert m.denoised_samples == 5  # the first frame after 4 that could
     finally:
         m.close()
