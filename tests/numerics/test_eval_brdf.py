@@ -184,7 +184,8 @@ def _roughness(case: Case) -> np.ndarray:
     return np.maximum(case.arg("b")[:, 3], MIN_ROUGHNESS)
 
 
-def _reference(case: Case) -> tuple[np.ndarray, np.ndarray]:
+def _reference(case: Case, min_nov: float = MIN_N_DOT_V) -> tuple[np.ndarray, np.ndarray]:
+    """The float64 BRDF of the case's inputs, N.V clamped as the shader does (0: not)."""
     return ref.gltf_brdf(
         case.arg("a", 3),
         case.arg("b", 3),
@@ -192,7 +193,7 @@ def _reference(case: Case) -> tuple[np.ndarray, np.ndarray]:
         case.arg("d", 3),
         case.arg("a")[:, 3],
         _roughness(case),
-        min_nov=MIN_N_DOT_V,
+        min_nov=min_nov,
     )
 
 
@@ -263,14 +264,7 @@ def test_n_dot_v_clamp(run):
     assert np.all(nov[::5] == np.float32(MIN_N_DOT_V))
     below = nov < np.float32(MIN_N_DOT_V)
     with np.errstate(all="ignore"):
-        _, unclamped = ref.gltf_brdf(
-            case.arg("a", 3),
-            case.arg("b", 3),
-            case.arg("c", 3),
-            case.arg("d", 3),
-            case.arg("a")[:, 3],
-            _roughness(case),
-        )
+        _, unclamped = _reference(case, min_nov=0.0)
         differs = ~np.isclose(unclamped[below], want_s[below], rtol=1e-3)
     assert np.all(differs | ~np.isfinite(unclamped[below]))
 
