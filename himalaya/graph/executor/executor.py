@@ -38,8 +38,9 @@ from himalaya.graph.executor.present import (
     present_segments,
     presented_layout,
 )
-from himalaya.graph.executor.readback import FrameReadback
+from himalaya.graph.executor.readback import FrameReadback, read_after_frame, read_now
 from himalaya.graph.executor.submit import FrameSubmitter
+from himalaya.graph.executor.timings import FrameTimings
 from himalaya.graph.frame_data import GLOBAL_UBO, default_frame_data, write_camera
 from himalaya.graph.pass_api import Pass
 from himalaya.graph.plan import Plan
@@ -49,14 +50,8 @@ from himalaya.graph.schema import PipelineDoc, load_pipeline
 from himalaya.graph.state import CompileOptions
 from himalaya.rhi import vk
 from himalaya.rhi.bindless import BLACK
-from himalaya.rhi.commands import (
-    TimestampPool,
-    readback_buffer,
-    readback_image,
-    upload_buffer,
-)
+from himalaya.rhi.commands import TimestampPool, upload_buffer
 from himalaya.rhi.context import Context
-from himalaya.rhi.transfer import ImageCopy
 
 log = logging.getLogger(__name__)
 FRAMES_IN_FLIGHT = 2
@@ -123,12 +118,10 @@ class Executor:
         self._prepared: list[dict[str, PreparedPass]] = []
         self._phys: PhysicalResources | None = None
         self._submitter: FrameSubmitter | None = None
-        self._timestamps: list[TimestampPool] = []
-        self._last_ms: dict[str, float] = {}
+        self._timings = FrameTimings(timing_interval)
         self._dynamic_cache: dict[tuple[int, Any], tuple[dict[str, PreparedPass], dict]] = {}
         # screenshots being taken, by frame slot: read once that slot's frame is done
         self._captures = Captures(ctx)
-        self.timing_interval = max(1, timing_interval)
         self._start = time.perf_counter()
         try:
             self._build()
@@ -157,7 +150,7 @@ class Executor:
         # slot counts frames since the rebuild.
         slot = self.wait_for_next_slot()
         self._captures.collect(slot)
-        self._collect_timings(slot)
+        self._timings.collect(self._plan, slot, self.frame, FRAMES_IN_FLIGHT)
         now = time.perf_counter() - self._start
         fd = self.frame_data
         fd["viewport"] = self._plan.viewport
@@ -216,10 +209,9 @@ class Executor:
 
     def read_timings(self) -> dict[str, float]:
         """Read the next slot's timestamps now (after wait_for_next_slot)."""
-        interval, self.timing_interval = self.timing_interval, 1
-        self._collect_timings(self.frame % FRAMES_IN_FLIGHT)
-        self.timing_interval = interval
-        return dict(self._last_ms)
+        self._timings.collect(self._plan, self.frame % FRAMES_IN_FLIGHT, self.frame,
+                              FRAMES_IN_FLIGHT, now=True)
+        return dict(self._timings.last_ms)
 
     def set_view(self, camera: Any) -> None:
         """The camera for the next frames (a himalaya.scene.camera.View); a new camera
@@ -294,16 +286,10 @@ class Executor:
 
     def readback(self, resource: str | None = None) -> np.ndarray:
         """The resource as the last rendered frame left it (the first output by default)."""
-        name = resource or self._plan.outputs[0]
         self.wait_idle()
         assert self._phys is not None
-        r = self._plan.resource(name)
-        parity = (self.frame - 1) % FRAMES_IN_FLIGHT
-        handle = self._phys[name].handle(parity, False)
-        if r.type == "buffer":
-            return readback_buffer(self.ctx, handle)
-        assert r.final_layout is not None
-        return readback_image(self.ctx, handle, r.final_layout)
+        return read_now(self.ctx, self._plan, self._phys, (self.frame - 1) % FRAMES_IN_FLIGHT,
+                        resource or self._plan.outputs[0])
 
     def read_later(self, resources: Sequence[str]) -> FrameReadback:
         """Copies of images as the last rendered frame left them, made on the GPU after it
@@ -311,36 +297,12 @@ class Executor:
         assert self._phys is not None and self._submitter is not None
         if self.frame == 0:
             raise RuntimeError("read_later: no frame has been rendered since the last build")
-        parity = (self.frame - 1) % FRAMES_IN_FLIGHT
-        planned = [self._plan.resource(name) for name in resources]
-        for r in planned:
-            if r.type == "buffer" or r.kind == "imported" or r.final_layout is None:
-                raise ValueError(f"read_later reads graph images; '{r.name}' is a {r.type} "
-                                 f"({r.kind})")
-            if r.sharing == "exclusive" and r.final_queue not in (None, "graphics"):
-                # the copy runs on the graphics queue; the image's queue family owns it
-                raise ValueError(f"read_later: '{r.name}' ends the frame on the "
-                                 f"{r.final_queue} queue, whose family owns it; read an "
-                                 "image a graphics pass uses last, or compile without "
-                                 "async compute")
-        cmd = self._submitter.begin_after_frame(parity)
-        copies: dict[str, ImageCopy] = {}
-        try:
-            for r in planned:
-                assert r.final_layout is not None
-                copy = copies[r.name] = ImageCopy(
-                    self.ctx, self._phys[r.name].handle(parity, False), r.final_layout)
-                copy.record(cmd)
-            value = self._submitter.submit_after_frame(parity)
-        except BaseException:
-            for copy in copies.values():
-                copy.destroy()
-            raise
-        return FrameReadback(self.ctx, copies, value, self.frame)
+        return read_after_frame(self.ctx, self._plan, self._phys, self._submitter,
+                                (self.frame - 1) % FRAMES_IN_FLIGHT, self.frame, resources)
 
     def timings_ms(self) -> dict[str, float]:
         """GPU milliseconds per pass of the most recent frame whose queries are in."""
-        return dict(self._last_ms)
+        return dict(self._timings.last_ms)
 
     def destroy(self) -> None:
         self._teardown()
@@ -413,8 +375,7 @@ class Executor:
         for parity in range(FRAMES_IN_FLIGHT):
             for key, items in barrier_groups(plan, dynamic=False).items():
                 self._batches[(*key, parity)] = barrier_batch(ctx, items, self._phys, parity)
-        self._timestamps = [TimestampPool(ctx, 2 * max(1, len(plan.passes)))
-                            for _ in range(FRAMES_IN_FLIGHT)]
+        self._timings.create(ctx, plan, FRAMES_IN_FLIGHT)
         self._submitter = FrameSubmitter(ctx, plan, FRAMES_IN_FLIGHT)
         self._record()
         self.frame = 0
@@ -453,7 +414,7 @@ class Executor:
         plan = self._plan
         order = self._order
         cmd = self._submitter.begin(seg.index, slot)
-        ts = self._timestamps[slot]
+        ts = self._timings.pool(slot)
         for p in seg.passes:
             ts.reset(cmd, 2 * order[p], 2)
         for level in seg.levels:
@@ -521,19 +482,6 @@ class Executor:
         ts.write(cmd, 2 * index + 1, "ALL_COMMANDS")
         self.ctx.commands.end_label(cmd)
 
-    def _collect_timings(self, slot: int) -> None:
-        if self.frame < FRAMES_IN_FLIGHT or not self._timestamps:
-            return
-        # both slots are read in consecutive frames, once every interval
-        since = self.frame - FRAMES_IN_FLIGHT
-        if self.timing_interval > 1 and since % self.timing_interval >= FRAMES_IN_FLIGHT:
-            return
-        ms = self._timestamps[slot].results_ms()
-        for p in self._plan.passes:
-            value = float(ms[p.order])
-            if not np.isnan(value):
-                self._last_ms[p.name] = value
-
     def _teardown(self) -> None:
         self.wait_idle()
         self._captures.collect_all()
@@ -545,9 +493,7 @@ class Executor:
         if self._submitter is not None:
             self._submitter.destroy()
             self._submitter = None
-        for ts in self._timestamps:
-            ts.destroy()
-        self._timestamps = []
+        self._timings.destroy()
         if self._phys is not None:
             self._phys.destroy()
             self._phys = None

@@ -1,13 +1,22 @@
-"""Images as one frame left them, copied on the GPU right after that frame and read later
-without waiting: what a viewer reads back (the path tracer's AOVs) while it keeps
-rendering. ``Executor.read_later`` makes one."""
+"""Graph resources as the last frame left them, read back to the host: at once, with the
+device idle (``Executor.readback``), or as images copied on the GPU right after that
+frame and read later without waiting, as a viewer reads the path tracer's AOVs while it
+keeps rendering (``Executor.read_later``)."""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
 import numpy as np
 
+from himalaya.graph.plan import Plan
 from himalaya.rhi.context import Context
-from himalaya.rhi.transfer import ImageCopy
+from himalaya.rhi.transfer import ImageCopy, readback_buffer, readback_image
+
+if TYPE_CHECKING:
+    from himalaya.graph.executor.physical import PhysicalResources
+    from himalaya.graph.executor.submit import FrameSubmitter
 
 
 class FrameReadback:
@@ -55,3 +64,46 @@ class FrameReadback:
         for copy in self.copies.values():
             copy.destroy(after=self.value)
         self.copies = {}
+
+
+def read_after_frame(ctx: Context, plan: Plan, phys: PhysicalResources,
+                     submitter: FrameSubmitter, parity: int, frame: int,
+                     resources: Sequence[str]) -> FrameReadback:
+    """Record and submit copies of ``resources`` as the frame just submitted in slot
+    ``parity`` left them (``frame``: frames rendered since the build)."""
+    planned = [plan.resource(name) for name in resources]
+    for r in planned:
+        if r.type == "buffer" or r.kind == "imported" or r.final_layout is None:
+            raise ValueError(f"read_later reads graph images; '{r.name}' is a {r.type} "
+                             f"({r.kind})")
+        if r.sharing == "exclusive" and r.final_queue not in (None, "graphics"):
+            # the copy runs on the graphics queue; the image's queue family owns it
+            raise ValueError(f"read_later: '{r.name}' ends the frame on the "
+                             f"{r.final_queue} queue, whose family owns it; read an image "
+                             "a graphics pass uses last, or compile without async compute")
+    cmd = submitter.begin_after_frame(parity)
+    copies: dict[str, ImageCopy] = {}
+    try:
+        for r in planned:
+            assert r.final_layout is not None
+            copy = copies[r.name] = ImageCopy(ctx, phys[r.name].handle(parity, False),
+                                              r.final_layout)
+            copy.record(cmd)
+        value = submitter.submit_after_frame(parity)
+    except BaseException:
+        for copy in copies.values():
+            copy.destroy()
+        raise
+    return FrameReadback(ctx, copies, value, frame)
+
+
+def read_now(ctx: Context, plan: Plan, phys: PhysicalResources, parity: int,
+             name: str) -> np.ndarray:
+    """Resource ``name`` as the frame last submitted in slot ``parity`` left it; the
+    device must be idle."""
+    r = plan.resource(name)
+    handle = phys[name].handle(parity, False)
+    if r.type == "buffer":
+        return readback_buffer(ctx, handle)
+    assert r.final_layout is not None
+    return readback_image(ctx, handle, r.final_layout)
