@@ -23,17 +23,15 @@ log = logging.getLogger("himalaya.viewer")
 
 @dataclass(frozen=True)
 class Accumulation:
-    """Which accumulation an image belongs to: a new one starts at every history reset
-    and every rebuild, and with every new executor (the executor's history epoch is
-    unique in the process; ``executor`` is its id, for reading)."""
+    """Which accumulation an image belongs to: the executor's history epoch, a new value
+    at every history reset and every rebuild, unique in the process (so a new executor
+    never repeats one), and its sample count then."""
 
-    executor: int
     epoch: int
     samples: int
 
     def same_as(self, other: Accumulation) -> bool:
-        # not by executor id alone: a new executor may reuse a destroyed one's id
-        return (self.executor, self.epoch) == (other.executor, other.epoch)
+        return self.epoch == other.epoch
 
 
 @dataclass
@@ -102,8 +100,7 @@ class PathTracingMonitor:
         return self.renderer.executor.params_of(pt.name).get(name, default)
 
     def current(self) -> Accumulation:
-        ex = self.renderer.executor
-        return Accumulation(id(ex), ex.history_epoch, self.samples)
+        return Accumulation(self.renderer.executor.history_epoch, self.samples)
 
     def denoised_texture(self) -> int | None:
         """The bindless index of the denoised image of the current accumulation, or None
@@ -160,14 +157,10 @@ class PathTracingMonitor:
 
     def wait(self, timeout: float = 60.0) -> None:
         """Wait for the readback in flight and a queued denoise (scripted runs, tests)."""
-        if self._reading is not None:
-            self._reading.readback.wait()
-            self._collect_reading(self.current())
+        self._finish_reading()
         if self._asked and self._reading is None:
             self.denoise_now()
-            if self._reading is not None:
-                self._reading.readback.wait()
-                self._collect_reading(self.current())
+            self._finish_reading()
         if self._denoiser is not None:
             result = self._denoiser.wait(timeout)
             self._free_finished()
@@ -202,6 +195,11 @@ class PathTracingMonitor:
         if denoise:
             self._asked = False
             self._submitted = now
+
+    def _finish_reading(self) -> None:
+        if self._reading is not None:
+            self._reading.readback.wait()
+            self._collect_reading(self.current())
 
     def _collect_reading(self, now: Accumulation) -> None:
         reading = self._reading
