@@ -175,10 +175,7 @@ class ImGuiBackend:
     # -- textures the application fills ----------------------------------------------
 
     def user_texture(self, name: str, width: int, height: int) -> UserTexture:
-        res = self.ctx.resources
-        handle = res.create_image(f"imgui.user.{name}", GpuImageDesc("rgba8", width, height))
-        index = self.ctx.descriptors.register_texture(handle, _TEXTURE_SAMPLER)
-        texture = UserTexture(self, _Texture(handle, index, width, height))
+        texture = UserTexture(self, self._new_texture(f"imgui.user.{name}", width, height))
         self._user.append(texture)
         return texture
 
@@ -245,14 +242,15 @@ class ImGuiBackend:
             self._record_uploads(cmd, uploads)
 
     def _create(self, tex: Any) -> _Texture:
-        res = self.ctx.resources
-        handle = res.create_image(f"imgui.texture{tex.unique_id}",
-                                  GpuImageDesc("rgba8", tex.width, tex.height))
-        # sampled only after this frame's upload, whose barrier leaves it in this layout
-        index = self.ctx.descriptors.register_texture(handle, _TEXTURE_SAMPLER)
-        ours = _Texture(handle, index, tex.width, tex.height)
-        self.textures[index] = ours
+        ours = self._new_texture(f"imgui.texture{tex.unique_id}", tex.width, tex.height)
+        self.textures[ours.index] = ours
         return ours
+
+    def _new_texture(self, name: str, width: int, height: int) -> _Texture:
+        handle = self.ctx.resources.create_image(name, GpuImageDesc("rgba8", width, height))
+        # sampled only after its first upload, whose barrier leaves it in this layout
+        index = self.ctx.descriptors.register_texture(handle, _TEXTURE_SAMPLER)
+        return _Texture(handle, index, width, height)
 
     def _record_uploads(
         self, cmd: Any, uploads: list[tuple[_Texture, np.ndarray, int, int, str]]
