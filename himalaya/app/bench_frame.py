@@ -68,20 +68,28 @@ def add_pt_parser(bsub: argparse._SubParsersAction) -> None:
     p.set_defaults(run=run_pt)
 
 
-def run_pt(args: argparse.Namespace) -> int:
-    from himalaya.app.options import parse_overrides
+@contextlib.contextmanager
+def path_tracing_renderer(args: argparse.Namespace,
+                          overrides: dict[str, dict[str, object]]) -> Iterator[Any]:
+    """A Renderer of the command line's scene and pipeline, which must path trace."""
+    from himalaya.app.errors import UsageError
     from himalaya.app.renderer import Renderer
 
-    overrides = parse_overrides(args.overrides)
-    overrides.setdefault("trace", {})["max_bounces"] = args.max_bounces
     env = None if args.env == "none" else args.env
     with Renderer(args.scene, args.pipeline, size=args.size, env=env, camera=args.camera,
                   overrides=overrides) as r:
-        pt = r.path_tracer()
-        if pt is None:
-            from himalaya.app.errors import UsageError
-
+        if r.path_tracer() is None:
             raise UsageError(f"{args.pipeline} has no path-tracing pass")
+        yield r
+
+
+def run_pt(args: argparse.Namespace) -> int:
+    from himalaya.app.options import parse_overrides
+
+    overrides = parse_overrides(args.overrides)
+    overrides.setdefault("trace", {})["max_bounces"] = args.max_bounces
+    with path_tracing_renderer(args, overrides) as r:
+        pt = r.path_tracer()
         result = bench_frame(r, args.frames, args.warmup)
     ms = result["gpu_ms"][pt.name]  # type: ignore[index]
     w, h = result["width"], result["height"]

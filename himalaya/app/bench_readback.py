@@ -56,15 +56,10 @@ def bench_readback(renderer: Any, repeat: int) -> dict[str, Any]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from himalaya.app.errors import UsageError
+    from himalaya.app.bench_frame import path_tracing_renderer
     from himalaya.app.options import parse_overrides
-    from himalaya.app.renderer import Renderer
 
-    env = None if args.env == "none" else args.env
-    with Renderer(args.scene, args.pipeline, size=args.size, env=env, camera=args.camera,
-                  overrides=parse_overrides(args.overrides)) as r:
-        if r.path_tracer() is None:
-            raise UsageError(f"{args.pipeline} has no path-tracing pass")
+    with path_tracing_renderer(args, parse_overrides(args.overrides)) as r:
         out = bench_readback(r, args.repeat)
     if args.format == "json":
         print(json.dumps(out))
