@@ -6,7 +6,7 @@ import struct
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from himalaya.graph.pass_api import Pass, PassParams, knob
+from himalaya.graph.pass_api import Pass, PassParams, knob, structural
 from himalaya.graph.recording import PassRecording, PassSetup
 from himalaya.graph.registry import register_pass
 from himalaya.graph.slots import ImageDesc, Slot, storage_read, storage_write
@@ -18,7 +18,13 @@ class ReferencePathTracer(Pass):
     accepted samples, a: how many were accepted; NaN/Inf samples are rejected and the
     shortfall is the rejected count) and first-hit ``albedo`` and ``normal`` for the
     denoiser. Wire each ``*_history`` slot to the same resource's ``.history``. Any
-    change (camera, parameter, resize) restarts the accumulation."""
+    change (camera, parameter, resize) restarts the accumulation.
+
+    ``surface_aov`` adds two slots that the raster path's ``surface_ids`` pass mirrors, so
+    that both paths can be checked to see the same scene (``himalaya parity``):
+    ``surface`` (rgba32ui: instance + 1, material, first index of the mesh primitive,
+    triangle; 0 where the camera ray misses) and ``depth`` (r32f, reverse-Z NDC depth of
+    the first hit). They hold the latest sample's first hit, not an average."""
 
     kind = "ray_tracing"
     requires = ("ray_tracing",)
@@ -33,10 +39,16 @@ class ReferencePathTracer(Pass):
         target_samples: int = knob(0, "samples per pixel after which accumulation stops "
                                    "(the image then stays as it is); 0: never stops",
                                    ge=0, le=1 << 24)
+        jitter: bool = knob(True, "spread each pixel's camera rays over its area (the "
+                            "antialiased reference); off: every ray through the pixel centre, "
+                            "as the raster path samples it")
+        surface_aov: bool = structural(False, "also write the first hit's ids (slot surface) "
+                                       "and depth (slot depth)")
 
     @classmethod
     def declare(cls, params: PassParams, settings: Mapping[str, Any]) -> Sequence[Slot]:
-        return [
+        assert isinstance(params, ReferencePathTracer.Params)
+        slots = [
             storage_read("radiance_history", history=True),
             storage_read("albedo_history", history=True),
             storage_read("normal_history", history=True),
@@ -44,17 +56,24 @@ class ReferencePathTracer(Pass):
             storage_write("albedo", ImageDesc("rgba16f")),
             storage_write("normal", ImageDesc("rgba16f")),
         ]
+        if params.surface_aov:
+            slots += [storage_write("surface", ImageDesc("rgba32ui")),
+                      storage_write("depth", ImageDesc("r32f"))]
+        return slots
 
     def setup(self, setup: PassSetup) -> None:
+        p = self.params
+        assert isinstance(p, ReferencePathTracer.Params)
         self.pipeline = setup.ray_tracing(
             "pt/pt.rgen", ("pt/pt.rmiss", "pt/pt_shadow.rmiss"),
-            (("pt/pt.rchit", "pt/pt.rahit"),), push_constant_size=16)
+            (("pt/pt.rchit", "pt/pt.rahit"),), push_constant_size=20,
+            defines={"SURFACE_AOV": "1"} if p.surface_aov else None)
 
     def record(self, rec: PassRecording) -> None:
         p = self.params
         assert isinstance(p, ReferencePathTracer.Params)
         rec.bind(self.pipeline)
-        rec.push_constants(self.pipeline, struct.pack("<IIfI", p.max_bounces, p.rr_start,
-                                                      p.clamp, p.target_samples))
+        rec.push_constants(self.pipeline, struct.pack(
+            "<IIfII", p.max_bounces, p.rr_start, p.clamp, p.target_samples, int(p.jitter)))
         w, h = rec.extent("radiance")
         rec.trace(self.pipeline, w, h)

@@ -58,6 +58,7 @@ class Caps:
     max_sampler_anisotropy: float
     sampler_anisotropy: bool
     shader_int64: bool
+    primitive_id_in_fragment: bool  # gl_PrimitiveID in fragment shaders (geometryShader)
     variable_descriptor_count: bool
     min_uniform_buffer_offset_alignment: int
     min_storage_buffer_offset_alignment: int
@@ -135,6 +136,7 @@ def query_caps(
         max_sampler_anisotropy=float(limits.maxSamplerAnisotropy),
         sampler_anisotropy=bool(features.samplerAnisotropy),
         shader_int64=bool(features.shaderInt64),
+        primitive_id_in_fragment=bool(features.geometryShader),
         variable_descriptor_count=bool(f12.descriptorBindingVariableDescriptorCount),
         min_uniform_buffer_offset_alignment=limits.minUniformBufferOffsetAlignment,
         min_storage_buffer_offset_alignment=limits.minStorageBufferOffsetAlignment,

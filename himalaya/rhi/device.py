@@ -247,6 +247,7 @@ def create_device(candidate: Candidate, extra_extensions: Sequence[str] = ()) ->
     for n in (
         "shaderInt64",
         "samplerAnisotropy",
+        "geometryShader",  # for gl_PrimitiveID in fragment shaders (surface_ids), not for GS
         "shaderInt16",
         "shaderFloat64",
         "multiDrawIndirect",

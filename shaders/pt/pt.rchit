@@ -45,6 +45,8 @@ void main() {
     hit.roughness = s.roughness;
     hit.emissive = s.emissive;
     hit.flags = front ? 1u : 0u;
+    hit.record = RT_GEOMETRY_INDEX;
+    hit.primitive = uint(gl_PrimitiveID);
     // textured emission is not in the emitter table (himalaya/scene/light_sampling.py)
     Material m = materials[g.material];
     bool tabled = m.tex[SLOT_EMISSIVE] == 0u && any(greaterThan(m.emissive.rgb, vec3(0.0)));

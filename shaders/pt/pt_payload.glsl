@@ -15,9 +15,9 @@ struct PathHit {
     vec3 emissive;
     uint flags;       // bit 0: the ray hit the front face
     float emitter_density;  // NEE's density per unit area here; 0: not in the emitter table
+    uint record;      // the hit's geometry-info record (rt_scene.glsl)
+    uint primitive;   // the triangle within that record's primitive (gl_PrimitiveID)
     float pad0;
-    float pad1;
-    float pad2;
 };
 
 #endif

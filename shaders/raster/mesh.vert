@@ -20,6 +20,9 @@ layout(location = 3) out vec2 v_uv0;
 layout(location = 4) out vec2 v_uv1;
 layout(location = 5) out vec4 v_color;
 layout(location = 6) flat out uint v_material;
+#ifdef SURFACE_IDS
+layout(location = 7) flat out uint v_draw;
+#endif
 
 #ifdef SHADOW
 layout(push_constant) uniform Push { uint cascade; } pc;
@@ -39,6 +42,9 @@ void main() {
     v_uv1 = a_uv1;
     v_color = a_color;
     v_material = d.material;
+#ifdef SURFACE_IDS
+    v_draw = gl_InstanceIndex;
+#endif
 #ifdef SHADOW
     gl_Position = g_frame.cascade_view_proj[pc.cascade] * world;
 #else

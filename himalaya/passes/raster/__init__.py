@@ -1,5 +1,5 @@
 """The raster path's passes: GPU culling, depth prepass, cascaded shadows, forward
-lighting, resolves, skybox."""
+lighting, resolves, skybox, and the surface ids that compare it with the path tracer."""
 
 from himalaya.passes.raster import (
     csm_shadow,
@@ -9,6 +9,8 @@ from himalaya.passes.raster import (
     light_cull,
     resolve,
     skybox,
+    surface_ids,
 )
 
-__all__ = ["csm_shadow", "depth_prepass", "forward", "gpu_cull", "light_cull", "resolve", "skybox"]
+__all__ = ["csm_shadow", "depth_prepass", "forward", "gpu_cull", "light_cull", "resolve", "skybox",
+           "surface_ids"]
