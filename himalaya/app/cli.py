@@ -30,6 +30,7 @@ def parse_set(text: str) -> tuple[str, str, str]:
 
 def build_parser() -> argparse.ArgumentParser:
     from himalaya.app import bench_command, graph_command, render_command, view_command
+    from himalaya.app.parity import command as parity_command
 
     parser = argparse.ArgumentParser(prog="himalaya", description=__doc__)
     parser.add_argument("-v", "--verbose", action="store_true", help="log at INFO level")
@@ -38,6 +39,7 @@ def build_parser() -> argparse.ArgumentParser:
     render_command.add_parser(sub)
     bench_command.add_parser(sub)
     view_command.add_parser(sub)
+    parity_command.add_parser(sub)
     return parser
 
 

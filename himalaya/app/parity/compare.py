@@ -73,7 +73,7 @@ class Check:
 @dataclass
 class ParityReport:
     checks: dict[str, Check]
-    interior: np.ndarray  # (h, w) bool: pixels away from every edge in both paths
+    interior: np.ndarray  # (h, w) bool: pixels away from the raster image's edges
     stochastic: np.ndarray  # (h, w) bool: partly transparent blended surfaces, not compared
     raster_albedo: np.ndarray = field(repr=False)
     pt_albedo: np.ndarray = field(repr=False)
@@ -127,35 +127,38 @@ def _unit(v: np.ndarray) -> np.ndarray:
 
 
 def compare_first_hits(raster: FirstHit, pt: FirstHit, materials: MaterialFlags) -> ParityReport:
-    """Edges (a change of surface within a pixel's neighbourhood, in either path) are left
-    out; so are triangle edges, for the triangle check, and partly transparent blended
-    surfaces, which the path tracer hits by chance."""
+    """Edges (a change of surface within a pixel's neighbourhood in the raster image) are
+    left out; so are triangle edges, for the triangle check, and partly transparent
+    blended surfaces, which the path tracer hits by chance. Edges are the raster's alone:
+    both paths sample pixel centres, so a path tracer that agrees has its edges within
+    that neighbourhood, and one that scatters holes or specks cannot pass them as edges."""
     if raster.surface.shape != pt.surface.shape:
         raise ValueError(f"sizes differ: {raster.surface.shape} and {pt.surface.shape}")
     r_key, p_key = raster.key, pt.key
-    stochastic = materials.of(materials.blend, raster.surface) & (
-        raster.albedo[..., 3] < OPAQUE_ALPHA)
-    interior = _uniform(r_key) & _uniform(p_key) & ~stochastic
+    blended = materials.of(materials.blend, raster.surface)
+    stochastic = blended & (raster.albedo[..., 3] < OPAQUE_ALPHA)
+    interior = _uniform(r_key) & ~stochastic
     both = interior & raster.hit & pt.hit
     same = both & (r_key == p_key) & (raster.surface[..., 1] == pt.surface[..., 1])
     r_tri, p_tri = raster.surface[..., 3], pt.surface[..., 3]
-    tri_interior = (same & _uniform(r_tri.astype(np.int64)) & _uniform(p_tri.astype(np.int64))
-                    & (r_tri != NO_PRIMITIVE))
+    tri_interior = same & _uniform(r_tri.astype(np.int64)) & (r_tri != NO_PRIMITIVE)
     dr, dp = raster.depth, pt.depth
     depth_bad = np.abs(dr - dp) > DEPTH_TOLERANCE * np.maximum(np.abs(dr), np.abs(dp))
     cos = np.sum(_unit(raster.normal) * _unit(pt.normal), axis=-1)
     albedo_bad = np.max(np.abs(raster.albedo[..., :3] - pt.albedo[..., :3]),
                         axis=-1) > ALBEDO_TOLERANCE
+    # the raster depth and prepass normal are the depth prepass's: blending draws no depth
+    drawn = same & ~blended
     checks = [
         Check("coverage", interior, interior & (raster.hit != pt.hit)),
         Check("surface", both, both & ~same),
         Check("triangle", tri_interior, tri_interior & (r_tri != p_tri)),
-        Check("depth", same, same & depth_bad),
+        Check("depth", drawn, drawn & depth_bad),
         Check("normal", same, same & ~(cos >= NORMAL_TOLERANCE)),
         Check("albedo", same, same & albedo_bad),
     ]
     if raster.prepass_normal is not None:
-        plain = same & ~materials.of(materials.normal_mapped, raster.surface)
+        plain = drawn & ~materials.of(materials.normal_mapped, raster.surface)
         cos = np.sum(_unit(raster.prepass_normal) * _unit(pt.normal), axis=-1)
         checks.append(Check("prepass normal", plain, plain & ~(cos >= NORMAL_TOLERANCE)))
     return ParityReport({c.name: c for c in checks}, interior, stochastic, raster.albedo,

@@ -1,15 +1,22 @@
 """The GPU scene as acceleration structures: one BLAS per mesh, one TLAS over the
 instances, and the geometry-info records hit shaders read (shaders/common/rt_scene.glsl).
 
-Indexing: TLAS instance k (one per scene instance whose mesh has triangles) has
-``instanceCustomIndex`` = the index of its first geometry-info record, and BLAS geometry
-g of its mesh (primitive order, empty primitives left out) is record ``custom + g``. A
-hit shader reads ``geometry_infos[gl_InstanceCustomIndexEXT + gl_GeometryIndexEXT]``
-and never needs the SBT to tell geometries apart: one hit group serves them all.
+A mesh gets one BLAS for its single-sided primitives and one for its double-sided ones
+(most meshes need only one of them), and a scene instance one TLAS instance per BLAS of
+its mesh. Single-sided geometry is seen from its front only, as a rasterizer culls it:
+rays are traced with gl_RayFlagsCullBackFacingTrianglesEXT, and TLAS instances of
+double-sided BLASes carry the facing-cull-disable flag.
+
+Indexing: TLAS instance k has ``instanceCustomIndex`` = the index of its first
+geometry-info record, and geometry g of its BLAS (primitive order, empty primitives left
+out) is record ``custom + g``. A hit shader reads
+``geometry_infos[gl_InstanceCustomIndexEXT + gl_GeometryIndexEXT]`` and never needs the
+SBT to tell geometries apart: one hit group serves them all (traces pass an SBT record
+stride of 0).
 
 Geometry of MASK and BLEND materials is built non-opaque, so any-hit shaders run on it
 (alpha test, stochastic transparency); everything else is opaque and skips them.
-Instances carry no facing flag: a triangle counter-clockwise from the ray origin is
+Instances carry no flip-facing flag: a triangle counter-clockwise from the ray origin is
 front-facing, as glTF wants, and ray tracing decides facing in object space, so
 mirroring transforms need no flag either.
 """
@@ -24,7 +31,7 @@ import numpy as np
 
 from himalaya.rhi import vk
 from himalaya.rhi.accel import AccelBuilder, AccelerationStructure, TriangleGeometry
-from himalaya.rhi.accel_instances import MAX_CUSTOM_INDEX, pack_instances
+from himalaya.rhi.accel_instances import MAX_CUSTOM_INDEX, instance_flags, pack_instances
 from himalaya.rhi.handles import BufferHandle
 from himalaya.rhi.transfer import upload_buffer
 from himalaya.scene.gpu.layout import ALPHA_MODES, VERTEX
@@ -51,6 +58,7 @@ GEOMETRY_USAGE = (
 )
 _INFO_USAGE = vk.VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT
 _OPAQUE = ALPHA_MODES["OPAQUE"]
+_TWO_SIDED = instance_flags("facing_cull_disable")
 
 
 class SceneGeometry(Protocol):
@@ -68,11 +76,15 @@ class _Primitive:
     index_count: int
     vertex_offset: int
     material: int
+    double_sided: bool
 
 
-def _mesh_primitives(arrays: SceneArrays, scene: SceneData) -> dict[int, list[_Primitive]]:
-    """Per mesh, its drawn primitives in primitive order (taken from the draw records of
-    its first instance: primitives of one mesh are laid out in order)."""
+BlasKey = tuple[int, bool]  # (mesh index, double-sided)
+
+
+def _mesh_primitives(arrays: SceneArrays, scene: SceneData) -> dict[BlasKey, list[_Primitive]]:
+    """Per mesh and sidedness, its drawn primitives in primitive order (taken from the
+    draw records of its first instance: primitives of one mesh are laid out in order)."""
     draws = arrays.draws
     if len(draws) == 0:
         return {}
@@ -80,17 +92,22 @@ def _mesh_primitives(arrays: SceneArrays, scene: SceneData) -> dict[int, list[_P
     by_instance = draws[order]
     instances, starts = np.unique(by_instance["instance"], return_index=True)
     ends = np.append(starts[1:], len(by_instance))
-    meshes: dict[int, list[_Primitive]] = {}
+    double_sided = arrays.materials["double_sided"] != 0
+    seen: set[int] = set()
+    groups: dict[BlasKey, list[_Primitive]] = {}
     for inst, start, end in zip(instances, starts, ends, strict=True):
         mesh = scene.instances[int(inst)].mesh
-        if mesh in meshes:
+        if mesh in seen:
             continue
-        meshes[mesh] = [
-            _Primitive(int(d["first_index"]), int(d["index_count"]), int(d["vertex_offset"]),
-                       int(d["material"]))
-            for d in by_instance[start:end] if d["index_count"] >= 3
-        ]
-    return {m: prims for m, prims in meshes.items() if prims}
+        seen.add(mesh)
+        for d in by_instance[start:end]:
+            if d["index_count"] < 3:
+                continue
+            two = bool(double_sided[d["material"]])
+            groups.setdefault((mesh, two), []).append(_Primitive(
+                int(d["first_index"]), int(d["index_count"]), int(d["vertex_offset"]),
+                int(d["material"]), two))
+    return dict(sorted(groups.items()))
 
 
 def _check_usage(ctx: Context, handle: BufferHandle, what: str) -> int:
@@ -106,7 +123,7 @@ def _check_usage(ctx: Context, handle: BufferHandle, what: str) -> int:
 @dataclass
 class SceneAccel:
     builder: AccelBuilder
-    blases: dict[int, AccelerationStructure]  # mesh index -> BLAS
+    blases: dict[BlasKey, AccelerationStructure]  # (mesh, double-sided) -> BLAS
     tlas: AccelerationStructure
     records: np.ndarray  # GEOMETRY_INFO, as uploaded
     geometry_info: BufferHandle  # the records as a storage buffer
@@ -117,11 +134,11 @@ class SceneAccel:
         arrays, scene = gpu_scene.arrays, gpu_scene.scene
         vertex_address = _check_usage(ctx, gpu_scene.vertex_buffer, "vertex")
         index_address = _check_usage(ctx, gpu_scene.index_buffer, "index")
-        meshes = _mesh_primitives(arrays, scene)
+        groups = _mesh_primitives(arrays, scene)
         alpha_modes = arrays.materials["alpha_mode"]
         indices = arrays.indices
 
-        mesh_ids = sorted(meshes)
+        keys = list(groups)
         geometries = [
             [TriangleGeometry(
                 vertex_address=vertex_address,
@@ -133,15 +150,16 @@ class SceneAccel:
                 triangle_count=p.index_count // 3,
                 vertex_offset=p.vertex_offset,
                 opaque=bool(alpha_modes[p.material] == _OPAQUE),
-            ) for p in meshes[m]]
-            for m in mesh_ids
+            ) for p in groups[key]]
+            for key in keys
         ]
         builder = AccelBuilder(ctx)
-        built = builder.build_blases(
-            geometries, [scene.meshes[m].name or f"mesh{m}" for m in mesh_ids], compact=compact)
-        blases = dict(zip(mesh_ids, built, strict=True))
+        names = [f"{scene.meshes[m].name or f'mesh{m}'}{'.two_sided' if two else ''}"
+                 for m, two in keys]
+        built = builder.build_blases(geometries, names, compact=compact)
+        blases = dict(zip(keys, built, strict=True))
         try:
-            return cls._build_top(ctx, builder, blases, meshes, scene,
+            return cls._build_top(ctx, builder, blases, groups, scene,
                                   vertex_address, index_address)
         except BaseException:
             for blas in blases.values():
@@ -150,34 +168,37 @@ class SceneAccel:
 
     @classmethod
     def _build_top(
-        cls, ctx: Context, builder: AccelBuilder, blases: dict[int, AccelerationStructure],
-        meshes: dict[int, list[_Primitive]], scene: SceneData,
+        cls, ctx: Context, builder: AccelBuilder, blases: dict[BlasKey, AccelerationStructure],
+        groups: dict[BlasKey, list[_Primitive]], scene: SceneData,
         vertex_address: int, index_address: int,
     ) -> SceneAccel:
-        kept, transforms, addresses, customs, rows = [], [], [], [], []
+        kept, transforms, addresses, customs, flags, rows = [], [], [], [], [], []
         first = 0
         for i, inst in enumerate(scene.instances):
-            prims = meshes.get(inst.mesh)
+            keys = [k for k in ((inst.mesh, False), (inst.mesh, True)) if k in groups]
             transform = np.asarray(inst.transform, np.float64)
-            if prims is None:
+            if not keys:
                 continue
             if not np.isfinite(transform).all():
                 log.warning("instance %d (%s) has a non-finite transform: not ray traced",
                             i, inst.name)
                 continue
-            if first + len(prims) - 1 > MAX_CUSTOM_INDEX:
-                raise ValueError("more geometry records than a 24-bit custom index reaches")
-            kept.append(i)
-            transforms.append(transform)
-            addresses.append(blases[inst.mesh].address)
-            customs.append(first)
-            rows += [(vertex_address, index_address, p.first_index, p.vertex_offset,
-                      p.material, i) for p in prims]
-            first += len(prims)
+            for key in keys:
+                prims = groups[key]
+                if first + len(prims) - 1 > MAX_CUSTOM_INDEX:
+                    raise ValueError("more geometry records than a 24-bit custom index reaches")
+                kept.append(i)
+                transforms.append(transform)
+                addresses.append(blases[key].address)
+                customs.append(first)
+                flags.append(_TWO_SIDED if key[1] else 0)
+                rows += [(vertex_address, index_address, p.first_index, p.vertex_offset,
+                          p.material, i) for p in prims]
+                first += len(prims)
         records = np.array(rows, GEOMETRY_INFO) if rows else np.zeros(0, GEOMETRY_INFO)
         instances = pack_instances(
             np.array(transforms).reshape(-1, 4, 4), np.array(addresses, np.uint64),
-            np.array(customs, np.int64))
+            np.array(customs, np.int64), flags=np.array(flags, np.int64))
         res = ctx.resources
         info = res.create_buffer("scene.geometry_info", max(records.nbytes, GEOMETRY_INFO.itemsize),
                                  _INFO_USAGE, "device")
