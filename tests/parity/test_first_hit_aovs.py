@@ -1,0 +1,69 @@
+"""The first-hit AOVs themselves: stable once accumulation stops, finite on hard input."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from himalaya.app.parity import compare_first_hits, render_first_hits
+from himalaya.app.parity.compose import DEPTH, SURFACE, compose_path_tracer
+from tests.parity.parts import camera, material, primitive, quad, write
+from tests.scene.gltf_builder import GltfBuilder
+
+pytestmark = pytest.mark.gpu
+PT = Path(__file__).resolve().parents[2] / "pipelines" / "reference_pt.yaml"
+
+
+def test_the_surface_aov_holds_once_accumulation_stops(vk_ctx: Any) -> None:
+    from himalaya.app.renderer import Renderer
+
+    def compose(doc):
+        return compose_path_tracer(doc)[0]
+
+    with Renderer(None, PT, ctx=vk_ctx, size=(48, 32), env=None, compose=compose,
+                  overrides={"trace": {"target_samples": 1}}) as r:
+        r.executor.render(1)
+        surface, depth = r.executor.readback(SURFACE), r.executor.readback(DEPTH)
+        r.executor.render(2)  # converged: the tracer only re-traces the camera rays
+        np.testing.assert_array_equal(r.executor.readback(SURFACE), surface)
+        np.testing.assert_array_equal(r.executor.readback(DEPTH), depth)
+    hit = surface[..., 0] > 0
+    assert hit.any() and (~hit).any()
+    assert (depth[hit] > 0).all() and (depth[~hit] == 0).all()
+
+
+def _hard_scene(folder: Path) -> Path:
+    """Zero-length normals, zero-area triangles, a quad seen edge-on, a tiny and a huge
+    quad: whatever the loader repairs, no AOV may hold NaN or Inf."""
+    b = GltfBuilder()
+    red = material(b, "red", (1.0, 0.1, 0.1, 1.0))
+    blue = material(b, "blue", (0.1, 0.2, 1.0, 1.0), double_sided=True)
+    facing = quad((-1.0, -1.0, 0.0), (2.0, 0.0, 0.0), (0.0, 2.0, 0.0))
+    zero_normals = primitive(b, facing, red)
+    zero_normals["attributes"]["NORMAL"] = b.accessor(
+        np.zeros((len(facing.positions), 3), np.float32))
+    degenerate = np.array([[0.2, 0.2, 0.1]] * 3 + [[0.0, 0.0, 0.1], [0.5, 0.0, 0.1],
+                                                   [1.0, 0.0, 0.1]], np.float32)
+    flat = {"attributes": {"POSITION": b.accessor(degenerate)}, "material": red}
+    edge_on = primitive(b, quad((0.4, -1.0, 0.3), (0.0, 2.0, 0.0), (0.0, 0.0, -1.0)), blue)
+    tiny = primitive(b, quad((-0.5, 0.5, 0.2), (1e-4, 0.0, 0.0), (0.0, 1e-4, 0.0)), blue)
+    huge = primitive(b, quad((-1e4, -1e4, -50.0), (2e4, 0.0, 0.0), (0.0, 2e4, 0.0)), blue)
+    mesh = b.add("meshes", {"primitives": [zero_normals, flat, edge_on, tiny, huge]})
+    b.node(mesh=mesh)
+    camera(b, eye=(0.0, 0.0, 3.0), target=(0.0, 0.0, 0.0))
+    return write(b, folder, "hard_cases").path
+
+
+def test_hard_input_gives_finite_first_hits_that_agree(vk_ctx: Any, tmp_path: Path) -> None:
+    raster, pt, materials = render_first_hits(_hard_scene(tmp_path), size=(64, 64), camera=0,
+                                              ctx=vk_ctx)
+    for name, hit in (("raster", raster), ("path tracer", pt)):
+        for field in ("depth", "normal", "albedo", "prepass_normal"):
+            value = getattr(hit, field)
+            if value is not None:
+                assert np.isfinite(value).all(), f"{name} {field}"
+    report = compare_first_hits(raster, pt, materials)
+    assert report.failures() == [], report.summary()
