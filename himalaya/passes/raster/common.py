@@ -7,7 +7,7 @@ from typing import Any
 
 from himalaya.graph.recording import PassRecording
 from himalaya.rhi.pipelines import VertexAttribute, VertexBinding
-from himalaya.scene.gpu.build import BUCKETS
+from himalaya.scene.gpu.build import BUCKETS, CULL_MODES
 from himalaya.scene.gpu.layout import VERTEX
 
 VERTEX_BINDINGS = (VertexBinding(0, VERTEX.itemsize),)
@@ -44,6 +44,28 @@ def buckets(scene: Any, alpha_modes: tuple[str, ...]) -> Iterator[tuple[int, str
             zip(BUCKETS, scene.bucket_ranges, strict=True)):
         if alpha in alpha_modes and count > 0:
             yield i, cull, first, count
+
+
+def mesh_pipelines(setup: Any, frag: str | None, name: str,
+                   defines: dict[str, str] | None = None, **options: Any) -> dict[str, Any]:
+    """One pipeline of raster/mesh.vert and ``frag`` per cull mode, named ``name:cull``."""
+    return {
+        cull: setup.graphics(
+            "raster/mesh.vert", frag, defines=defines, cull=cull,
+            vertex_bindings=VERTEX_BINDINGS, vertex_attributes=VERTEX_ATTRIBUTES,
+            name=f"{name}:{cull}", **options)
+        for cull in CULL_MODES
+    }
+
+
+def record_mesh_pass(rec: PassRecording, pipelines: Mapping[str, Mapping[str, Any]],
+                     draws: int) -> None:
+    """The camera's draws of each alpha mode with that mode's pipelines (by cull mode)."""
+    if rec.scene is None:
+        return
+    rec.scene.bind_geometry(rec.cmd)
+    for alpha, by_cull in pipelines.items():
+        draw_buckets(rec, by_cull, (alpha,), 0, draws)
 
 
 def draw_buckets(

@@ -16,14 +16,7 @@ from himalaya.graph.slots import (
     color_attachment,
     depth_attachment,
 )
-from himalaya.passes.raster.common import (
-    VERTEX_ATTRIBUTES,
-    VERTEX_BINDINGS,
-    draw_buckets,
-    msaa,
-    scene_draws,
-)
-from himalaya.scene.gpu.build import CULL_MODES
+from himalaya.passes.raster.common import mesh_pipelines, msaa, record_mesh_pass, scene_draws
 
 
 @register_pass("depth_prepass")
@@ -56,18 +49,10 @@ class DepthPrepass(Pass):
         p = self.params
         assert isinstance(p, DepthPrepass.Params)
         defines = {"ALPHA_MASK_TEST": "1"} if p.masked else None
-        self.alpha = ("MASK",) if p.masked else ("OPAQUE",)
+        alpha = "MASK" if p.masked else "OPAQUE"
         self.draws = scene_draws(setup.settings)
-        self.pipelines = {
-            cull: setup.graphics(
-                "raster/mesh.vert", "raster/prepass.frag", defines=defines, cull=cull,
-                vertex_bindings=VERTEX_BINDINGS, vertex_attributes=VERTEX_ATTRIBUTES,
-                name=f"prepass:{cull}{':masked' if p.masked else ''}")
-            for cull in CULL_MODES
-        }
+        self.pipelines = {alpha: mesh_pipelines(
+            setup, "raster/prepass.frag", "prepass:masked" if p.masked else "prepass", defines)}
 
     def record(self, rec: PassRecording) -> None:
-        if rec.scene is None:
-            return
-        rec.scene.bind_geometry(rec.cmd)
-        draw_buckets(rec, self.pipelines, self.alpha, 0, self.draws)
+        record_mesh_pass(rec, self.pipelines, self.draws)

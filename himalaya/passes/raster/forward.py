@@ -18,14 +18,12 @@ from himalaya.graph.slots import (
     sampled,
 )
 from himalaya.passes.raster.common import (
-    VERTEX_ATTRIBUTES,
-    VERTEX_BINDINGS,
-    draw_buckets,
+    mesh_pipelines,
     msaa,
+    record_mesh_pass,
     scene_draws,
 )
 from himalaya.rhi.desc import SamplerDesc
-from himalaya.scene.gpu.build import CULL_MODES
 
 # reverse-Z: a point is lit when its depth is at least the occluder's
 SHADOW_SAMPLER = SamplerDesc(min_filter="linear", mag_filter="linear", mip_filter="nearest",
@@ -73,20 +71,12 @@ class Forward(Pass):
                 defines["ALPHA_MASK_TEST"] = "1"
             if alpha == "BLEND":
                 defines["TRANSPARENT"] = "1"
-            self.pipelines[alpha] = {
-                cull: setup.graphics(
-                    "raster/mesh.vert", "raster/forward.frag", defines=defines, cull=cull,
-                    vertex_bindings=VERTEX_BINDINGS, vertex_attributes=VERTEX_ATTRIBUTES,
-                    name=f"{self.type_name}:{alpha}:{cull}", **self.pipeline_options())
-                for cull in CULL_MODES
-            }
+            self.pipelines[alpha] = mesh_pipelines(
+                setup, "raster/forward.frag", f"{self.type_name}:{alpha}", defines,
+                **self.pipeline_options())
 
     def record(self, rec: PassRecording) -> None:
-        if rec.scene is None:
-            return
-        rec.scene.bind_geometry(rec.cmd)
-        for alpha, pipelines in self.pipelines.items():
-            draw_buckets(rec, pipelines, (alpha,), 0, self.draws)
+        record_mesh_pass(rec, self.pipelines, self.draws)
 
 
 @register_pass("forward_transparent")

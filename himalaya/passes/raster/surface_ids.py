@@ -17,13 +17,7 @@ from himalaya.graph.slots import (
     color_attachment,
     depth_attachment,
 )
-from himalaya.passes.raster.common import (
-    VERTEX_ATTRIBUTES,
-    VERTEX_BINDINGS,
-    draw_buckets,
-    scene_draws,
-)
-from himalaya.scene.gpu.build import CULL_MODES
+from himalaya.passes.raster.common import mesh_pipelines, record_mesh_pass, scene_draws
 
 ALPHA_MODES = ("OPAQUE", "MASK", "BLEND")
 NO_PRIMITIVE = 0xFFFFFFFF  # the triangle id on devices without gl_PrimitiveID in fragments
@@ -59,17 +53,8 @@ class SurfaceIds(Pass):
         self.pipelines: dict[str, dict[str, Any]] = {}
         for alpha in ALPHA_MODES:
             defines = {**base, **({"ALPHA_MASK_TEST": "1"} if alpha == "MASK" else {})}
-            self.pipelines[alpha] = {
-                cull: setup.graphics(
-                    "raster/mesh.vert", "raster/surface_ids.frag", defines=defines, cull=cull,
-                    vertex_bindings=VERTEX_BINDINGS, vertex_attributes=VERTEX_ATTRIBUTES,
-                    name=f"surface_ids:{alpha}:{cull}")
-                for cull in CULL_MODES
-            }
+            self.pipelines[alpha] = mesh_pipelines(
+                setup, "raster/surface_ids.frag", f"surface_ids:{alpha}", defines)
 
     def record(self, rec: PassRecording) -> None:
-        if rec.scene is None:
-            return
-        rec.scene.bind_geometry(rec.cmd)
-        for alpha, pipelines in self.pipelines.items():
-            draw_buckets(rec, pipelines, (alpha,), 0, self.draws)
+        record_mesh_pass(rec, self.pipelines, self.draws)
