@@ -39,8 +39,10 @@ Surface evaluate_material(uint material_index, vec3 geometric_normal, vec4 tange
     vec3 n = safe_normalize(geometric_normal);
     vec4 t = tangent;
     if (!front_facing && m.double_sided != 0u) {
+        // glTF reverses the back's normal: the whole tangent frame turns over (w too, so
+        // the bitangent cross(n, t) * w does), and the normal map's normal with it
         n = -n;
-        t.xyz = -t.xyz;
+        t = -t;
     }
     vec3 n_ts = decode_normal_map(sample_material(m, SLOT_NORMAL, uv0, uv1));
     s.normal = perturb_normal(n, t, n_ts, m.normal_scale);

@@ -30,11 +30,12 @@ void main() {
     geo = safe_normalize(mat3(inst.normal_matrix) * geo, safe_normalize(n));
     vec3 shading = safe_normalize(mat3(inst.normal_matrix) * n, geo);
     vec4 tangent = vec4(mat3(inst.model) * t4.xyz, t4.w < 0.0 ? -1.0 : 1.0);
-    // the side the ray came from decides front or back
+    // the side the ray came from decides front or back; the material turns a double-sided
+    // surface's frame over for its back, as the raster path's does
     bool front = dot(geo, gl_WorldRayDirectionEXT) < 0.0;
-    if (!front) geo = -geo;
     if (dot(shading, geo) < 0.0) shading = -shading;
-    Surface s = evaluate_material(g.material, shading, tangent, uv0, uv1, color, true);
+    Surface s = evaluate_material(g.material, shading, tangent, uv0, uv1, color, front);
+    if (!front) geo = -geo;
     hit.position = world;
     hit.t = gl_HitTEXT;
     hit.normal = dot(s.normal, geo) < 0.0 ? reflect(s.normal, geo) : s.normal;

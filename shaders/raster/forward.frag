@@ -4,6 +4,7 @@
 // sample is shaded once.
 #extension GL_EXT_nonuniform_qualifier : require
 #include "lighting.glsl"
+#include "facing.glsl"
 
 #ifndef NO_SHADOWS
 layout(set = 2, binding = 0) uniform sampler2DArrayShadow u_shadow_map;
@@ -32,7 +33,7 @@ void main() {
     if (alpha_rejected(v_material, v_uv0, v_uv1, v_color)) discard;
 #endif
     Surface s = evaluate_material(v_material, v_normal, v_tangent, v_uv0, v_uv1, v_color,
-                                  gl_FrontFacing);
+                                  gltf_front_facing());
     vec3 V = safe_normalize(g_frame.camera_position.xyz - v_world, s.normal);
     float NoV = max(dot(s.normal, V), MIN_N_DOT_V);
     vec2 dfg = brdf_lut(NoV, s.roughness);
@@ -44,7 +45,7 @@ void main() {
         float visibility = 1.0;
 #ifndef NO_SHADOWS
         float depth = -(g_frame.view * vec4(v_world, 1.0)).z;
-        vec3 geometric = safe_normalize(gl_FrontFacing ? v_normal : -v_normal);
+        vec3 geometric = safe_normalize(gltf_front_facing() ? v_normal : -v_normal);
         visibility = sun_visibility(v_world, geometric, depth);
 #endif
         color += shade(s, V, L, g_frame.sun_radiance.rgb, compensation) * visibility;

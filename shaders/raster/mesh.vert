@@ -23,6 +23,7 @@ layout(location = 6) flat out uint v_material;
 #ifdef SURFACE_IDS
 layout(location = 7) flat out uint v_draw;
 #endif
+layout(location = 8) flat out uint v_mirrored;  // facing.glsl
 
 #ifdef SHADOW
 layout(push_constant) uniform Push { uint cascade; } pc;
@@ -42,6 +43,7 @@ void main() {
     v_uv1 = a_uv1;
     v_color = a_color;
     v_material = d.material;
+    v_mirrored = determinant(mat3(inst.model)) < 0.0 ? 1u : 0u;
 #ifdef SURFACE_IDS
     v_draw = gl_InstanceIndex;
 #endif

@@ -2,6 +2,7 @@
 // Depth and the shading normal (normal map applied) of every opaque or masked surface.
 #extension GL_EXT_nonuniform_qualifier : require
 #include "material.glsl"
+#include "facing.glsl"
 
 layout(location = 0) centroid in vec3 v_world;
 layout(location = 1) in vec3 v_normal;
@@ -18,6 +19,6 @@ void main() {
     if (alpha_rejected(v_material, v_uv0, v_uv1, v_color)) discard;
 #endif
     Surface s = evaluate_material(v_material, v_normal, v_tangent, v_uv0, v_uv1, v_color,
-                                  gl_FrontFacing);
+                                  gltf_front_facing());
     o_normal = vec4(s.normal, 1.0);
 }

@@ -6,6 +6,7 @@
 #extension GL_EXT_nonuniform_qualifier : require
 #define MATERIAL_LOD0
 #include "material.glsl"
+#include "facing.glsl"
 
 layout(location = 0) centroid in vec3 v_world;
 layout(location = 1) in vec3 v_normal;
@@ -26,7 +27,7 @@ void main() {
 #endif
     Draw d = draws[v_draw];
     Surface s = evaluate_material(v_material, v_normal, v_tangent, v_uv0, v_uv1, v_color,
-                                  gl_FrontFacing);
+                                  gltf_front_facing());
     // gl_PrimitiveID counts the triangles of this draw, which is one mesh primitive
 #ifdef NO_PRIMITIVE_ID
     uint triangle = 0xFFFFFFFFu;

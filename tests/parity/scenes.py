@@ -297,6 +297,28 @@ def backface_content(b: GltfBuilder) -> None:
     b.node(mesh=mesh(b, [primitive(b, sheet_geom, sheet)], "sheet"), name="sheet")
 
 
+def two_sided_normal_map_content(b: GltfBuilder) -> None:
+    """Double-sided quads with one tilted normal map (both tangent-space components non-zero,
+    so a flipped tangent or bitangent shows), one seen from its front and one from its back:
+    glTF wants the back's normal to be the front's, reversed."""
+    n = np.array([0.35, -0.45, 0.0])
+    n[2] = np.sqrt(1.0 - n @ n)
+    pixels = np.tile(np.round((n * 0.5 + 0.5) * 255).astype(np.uint8), (4, 4, 1))
+    tex = texture(b, pixels, "tilted_normals")
+    m = material(b, "two_sided_bumped_cyan", CYAN, double_sided=True)
+    b.doc["materials"][m]["normalTexture"] = {"index": tex}
+    front = quad((-1.7, -0.9, 0.0), (1.6, 0.0, 0.0), (0.0, 1.8, 0.0))
+    back = quad((1.7, -0.9, 0.0), (-1.6, 0.0, 0.0), (0.0, 1.8, 0.0))  # its front faces -Z
+    b.node(mesh=mesh(b, [primitive(b, front, m), primitive(b, back, m)], "bumped"),
+           name="bumped")
+
+
+def mirrored_two_sided_content(b: GltfBuilder) -> None:
+    """The same under a mirroring node: glTF's front faces are then clockwise on screen."""
+    two_sided_normal_map_content(b)
+    b.doc["nodes"][-1]["scale"] = [-1.0, 1.0, 1.0]
+
+
 # ---------------------------------------------------------------------------- scenes
 
 EYE = (0.55, 1.0, 4.6)
@@ -331,6 +353,9 @@ def stress_scenes(folder: Path) -> list[ParityScene]:
         # it stands closer to keep the content large.
         _scene(folder, "camera_aspect", _multi_primitive, eye=(0.35, 0.6, 3.3), aspect=2.0),
         _scene(folder, "single_sided_backfaces", backface_content, eye=(0.3, 0.4, 4.4)),
+        _scene(folder, "two_sided_normal_map", two_sided_normal_map_content,
+               eye=(0.0, 0.3, 4.0)),
+        _scene(folder, "mirrored_two_sided", mirrored_two_sided_content, eye=(0.0, 0.3, 4.0)),
     ]
 
 

@@ -11,6 +11,7 @@ import pytest
 from himalaya.app.parity import compare_first_hits, render_first_hits
 from himalaya.app.parity.compose import DEPTH, SURFACE, compose_path_tracer
 from tests.parity.parts import camera, material, primitive, quad, write
+from tests.parity.scenes import stress_scenes
 from tests.scene.gltf_builder import GltfBuilder
 
 pytestmark = pytest.mark.gpu
@@ -67,3 +68,46 @@ def test_hard_input_gives_finite_first_hits_that_agree(vk_ctx: Any, tmp_path: Pa
                 assert np.isfinite(value).all(), f"{name} {field}"
     report = compare_first_hits(raster, pt, materials)
     assert report.failures() == [], report.summary()
+
+
+@pytest.mark.parametrize("name", ["two_sided_normal_map", "mirrored_two_sided"])
+def test_the_back_of_a_two_sided_normal_map_is_its_front_reversed(
+        vk_ctx: Any, tmp_path: Path, name: str) -> None:
+    """glTF's rule, computed in numpy from the loaded tangent frames: the front shows
+    t x + b y + n z with b = cross(n, t) w (world space), the back shows its negation.
+    Both paths must show exactly that, not only agree with each other."""
+    from himalaya.scene.gltf import load_gltf
+
+    scene = next(s for s in stress_scenes(tmp_path) if s.name == name)
+    data = load_gltf(scene.path)
+    raster, pt, _ = render_first_hits(scene.path, size=(96, 96), camera=0, ctx=vk_ctx)
+    (inst,) = data.instances
+    model = np.asarray(inst.transform, np.float64)
+    normal_matrix = np.linalg.inv(model[:3, :3]).T
+    first_index = 0
+    shown_backs = 0
+    for prim in data.meshes[inst.mesh].primitives:
+        textures = data.materials[prim.material].textures
+        texel = data.images[data.textures[textures["normal"].texture].image].pixels
+        n_ts = texel[0, 0, :3] / 255.0 * 2.0 - 1.0
+        n_ts[2] = np.sqrt(max(0.0, 1.0 - n_ts[0] ** 2 - n_ts[1] ** 2))
+        n = normal_matrix @ prim.normals[0]
+        n /= np.linalg.norm(n)
+        t = model[:3, :3] @ prim.tangents[0, :3]
+        t -= n * (n @ t)
+        t /= np.linalg.norm(t)
+        b = np.cross(n, t) * np.sign(prim.tangents[0, 3])
+        front = t * n_ts[0] + b * n_ts[1] + n * n_ts[2]
+        seen_from_back = n[2] < 0.0  # the camera looks down -Z from +Z
+        shown_backs += seen_from_back
+        expected = -front if seen_from_back else front
+        for path, hit in (("raster", raster), ("path tracer", pt)):
+            mine = (hit.surface[..., 0] > 0) & (hit.surface[..., 2] == first_index)
+            assert mine.sum() > 200, f"{path}: primitive at {first_index} barely seen"
+            got = np.median(hit.normal[mine], axis=0)
+            got /= np.linalg.norm(got)
+            assert got @ expected > 0.999, (
+                f"{path}, {'back' if seen_from_back else 'front'}: normal {got}, "
+                f"glTF wants {expected}")
+        first_index += len(prim.indices)
+    assert shown_backs == 1

@@ -19,7 +19,8 @@ from tests.raster.test_raster_render import ASSET_MODELS
 pytestmark = pytest.mark.gpu
 SIZE = (96, 96)
 STRESS = ("multi_primitive", "shared_mesh", "gpu_instancing", "mirrored", "deep_hierarchy",
-          "multi_uv", "camera_aspect", "single_sided_backfaces")
+          "multi_uv", "camera_aspect", "single_sided_backfaces", "two_sided_normal_map",
+          "mirrored_two_sided")
 TWINS = ("primitive_split", "instancing_expanded", "hierarchy_flattened")
 PIPELINES = Path(__file__).resolve().parents[2] / "pipelines"
 

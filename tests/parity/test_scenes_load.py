@@ -13,10 +13,8 @@ from himalaya.scene.scene_data import SceneData
 from tests.scene.checks import assert_valid_scene
 
 from .scenes import ParityScene, stress_scenes, twins
+from .test_parity import STRESS, TWINS
 
-STRESS = ("multi_primitive", "shared_mesh", "gpu_instancing", "mirrored", "deep_hierarchy",
-          "multi_uv", "camera_aspect", "single_sided_backfaces")
-TWINS = ("primitive_split", "instancing_expanded", "hierarchy_flattened")
 ALL = STRESS + tuple(f"{t}_{side}" for t in TWINS for side in ("original", "twin"))
 RES = 64  # ray-cast image size
 
