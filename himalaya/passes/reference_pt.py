@@ -24,7 +24,8 @@ class ReferencePathTracer(Pass):
     that both paths can be checked to see the same scene (``himalaya parity``):
     ``surface`` (rgba32ui: instance + 1, material, first index of the mesh primitive,
     triangle; 0 where the camera ray misses) and ``depth`` (r32f, reverse-Z NDC depth of
-    the first hit). They hold the latest sample's first hit, not an average."""
+    the first hit). They hold the latest sample's first hit, not an average; once
+    accumulation has stopped (``target_samples``), the pixel centre's."""
 
     kind = "ray_tracing"
     requires = ("ray_tracing",)

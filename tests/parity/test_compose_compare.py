@@ -130,7 +130,8 @@ def test_a_missing_primitive_is_a_coverage_failure() -> None:
     pt = hits()
     pt.surface[pt.surface[..., 0] == 2] = 0
     report = compare_first_hits(hits(), pt, PLAIN)
-    assert [f.split(":")[0] for f in report.failures()] == ["coverage"]
+    assert [f.split(":")[0] for f in report.failures()] == [
+        "coverage", "instance 1 primitive at index 6"]
     mismatch = report.checks["coverage"].mismatch
     assert mismatch[10, 20] and not mismatch[10, 8]
     assert (report.mismatch_image()[10, 2 * (W + 2) + 20] == (255, 30, 30)).all()
@@ -181,3 +182,28 @@ def test_a_device_without_triangle_ids_skips_that_check() -> None:
     raster.surface[..., 3][raster.surface[..., 0] > 0] = NO_PRIMITIVE
     report = compare_first_hits(raster, hits(), PLAIN)
     assert report.checks["triangle"].compared == 0 and report.failures() == []
+
+
+def test_a_small_part_gone_missing_fails_though_the_image_mostly_agrees() -> None:
+    def big(with_part: bool) -> FirstHit:
+        surface = np.zeros((128, 128, 4), np.uint32)
+        surface[8:120, 8:120] = (1, 0, 0, 0)
+        if with_part:
+            surface[60:70, 60:70] = (2, 0, 42, 0)
+        hit = surface[..., 0] > 0
+        return FirstHit(surface, np.where(hit, 0.5, 0.0).astype(np.float32),
+                        np.dstack([np.zeros_like(hit), np.zeros_like(hit), hit]).astype(
+                            np.float32), np.ones((128, 128, 4), np.float32))
+
+    pt = big(False)
+    pt.surface[60:70, 60:70] = (1, 0, 0, 0)  # the tracer sees the big quad through it
+    report = compare_first_hits(big(True), pt, PLAIN)
+    assert report.checks["surface"].agreement > 0.99
+    assert report.failures() == ["instance 1 primitive at index 42: 0.0 % of 64 pixels agree"]
+    assert compare_first_hits(big(True), big(True), PLAIN).failures() == []
+
+
+def test_material_ids_past_the_table_are_an_error() -> None:
+    raster = hits(material=7)
+    with pytest.raises(IndexError):
+        compare_first_hits(raster, hits(), PLAIN)

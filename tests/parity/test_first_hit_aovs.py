@@ -18,22 +18,34 @@ pytestmark = pytest.mark.gpu
 PT = Path(__file__).resolve().parents[2] / "pipelines" / "reference_pt.yaml"
 
 
-def test_the_surface_aov_holds_once_accumulation_stops(vk_ctx: Any) -> None:
+def _surface_and_depth(ctx: Any, frames: int, **params: Any) -> list[np.ndarray]:
     from himalaya.app.renderer import Renderer
 
     def compose(doc):
         return compose_path_tracer(doc)[0]
 
-    with Renderer(None, PT, ctx=vk_ctx, size=(48, 32), env=None, compose=compose,
-                  overrides={"trace": {"target_samples": 1}}) as r:
-        r.executor.render(1)
-        surface, depth = r.executor.readback(SURFACE), r.executor.readback(DEPTH)
-        r.executor.render(2)  # converged: the tracer only re-traces the camera rays
-        np.testing.assert_array_equal(r.executor.readback(SURFACE), surface)
-        np.testing.assert_array_equal(r.executor.readback(DEPTH), depth)
-    hit = surface[..., 0] > 0
+    with Renderer(None, PT, ctx=ctx, size=(48, 32), env=None, compose=compose,
+                  overrides={"trace": params}) as r:
+        out = []
+        for _ in range(frames):
+            r.executor.render(1)
+            out += [r.executor.readback(SURFACE), r.executor.readback(DEPTH)]
+        return out
+
+
+def test_the_surface_aov_holds_once_accumulation_stops(vk_ctx: Any) -> None:
+    """A jittered first sample, then converged frames that must re-trace the pixel
+    centres (not keep the jittered sample's ids, nor leave the images unwritten)."""
+    jittered, _, *converged = _surface_and_depth(
+        vk_ctx, 3, jitter=True, target_samples=1)
+    centre, centre_depth = _surface_and_depth(vk_ctx, 1)
+    assert (jittered != centre).any(), "the jittered sample should differ at some edge"
+    for surface, depth in zip(converged[::2], converged[1::2], strict=True):
+        np.testing.assert_array_equal(surface, centre)
+        np.testing.assert_array_equal(depth, centre_depth)
+    hit = centre[..., 0] > 0
     assert hit.any() and (~hit).any()
-    assert (depth[hit] > 0).all() and (depth[~hit] == 0).all()
+    assert (centre_depth[hit] > 0).all() and (centre_depth[~hit] == 0).all()
 
 
 def _hard_scene(folder: Path) -> Path:
@@ -67,6 +79,7 @@ def test_hard_input_gives_finite_first_hits_that_agree(vk_ctx: Any, tmp_path: Pa
             if value is not None:
                 assert np.isfinite(value).all(), f"{name} {field}"
     report = compare_first_hits(raster, pt, materials)
+    assert report.checks["surface"].compared > 200, report.summary()
     assert report.failures() == [], report.summary()
 
 

@@ -36,11 +36,20 @@ def twin_pairs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, tuple[Any,
     return {a.name.removesuffix("_original"): (a, b, what) for a, b, what in pairs}
 
 
-def assert_parity(ctx: Any, scene: Any, camera: int | None, out: Path) -> None:
+# what every check must have looked at, so that none passes by comparing nothing; the
+# triangle and prepass-normal checks may see no pixels where triangles are smaller than
+# their neighbourhoods or every material is normal-mapped, so generated scenes, whose
+# triangles are large, name them in ``expect``
+ALWAYS = ("coverage", "surface", "depth", "normal", "albedo")
+
+
+def assert_parity(ctx: Any, scene: Any, camera: int | None, out: Path,
+                  expect: tuple[str, ...] = ()) -> None:
     raster, pt, materials = render_first_hits(scene, size=SIZE, camera=camera, ctx=ctx)
     report = compare_first_hits(raster, pt, materials)
-    surface = report.checks["surface"]
-    assert surface.compared > 0.05 * SIZE[0] * SIZE[1], f"too little compared:\n{report.summary()}"
+    for name in (*ALWAYS, *expect):
+        assert report.checks[name].compared > 0.02 * SIZE[0] * SIZE[1], (
+            f"{name} compared too few pixels:\n{report.summary()}")
     failures = report.failures()
     if failures:
         path = write_image(out / "mismatch.png", report.mismatch_image())
@@ -61,7 +70,10 @@ def test_shipped_asset_parity(vk_ctx: Any, assets: Path, model: str, tmp_path: P
 def test_generated_scene_parity(vk_ctx: Any, generated: dict[str, ParityScene], name: str,
                                 tmp_path: Path) -> None:
     scene = generated[name]
-    assert_parity(vk_ctx, scene.path, scene.camera, tmp_path)
+    expect = ("triangle",) if vk_ctx.caps.primitive_id_in_fragment else ()
+    if "normal_map" not in name and "two_sided" not in name:
+        expect += ("prepass normal",)
+    assert_parity(vk_ctx, scene.path, scene.camera, tmp_path, expect)
 
 
 def _render(ctx: Any, scene: ParityScene, pipeline: str, frames: int) -> np.ndarray:

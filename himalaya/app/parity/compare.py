@@ -12,6 +12,11 @@ DEPTH_TOLERANCE = 1e-3  # relative; reverse-Z depth is proportional to 1 / dista
 NORMAL_TOLERANCE = 0.99  # cosine of the angle between the two normals
 ALBEDO_TOLERANCE = 0.02  # per channel, linear
 AGREEMENT = 0.99  # fraction of the compared pixels that must agree
+# every mesh primitive of every instance the raster image shows on at least this many
+# interior pixels must be seen there by the tracer too, on this fraction of them: a
+# small part gone missing barely moves the image-wide agreement
+PRIMITIVE_PIXELS = 16
+PRIMITIVE_AGREEMENT = 0.9
 OPAQUE_ALPHA = 0.999  # a blended surface at least this opaque is hit like an opaque one
 
 
@@ -50,8 +55,9 @@ class MaterialFlags:
     normal_mapped: np.ndarray
 
     def of(self, flags: np.ndarray, surface: np.ndarray) -> np.ndarray:
-        index = np.minimum(surface[..., 1], len(flags) - 1)
-        return (surface[..., 0] > 0) & flags[index]
+        """Where a surface of a material with the flag is hit (an index past the material
+        table raises: the ids are wrong, and no flag can be guessed for them)."""
+        return (surface[..., 0] > 0) & flags[surface[..., 1]]
 
 
 @dataclass(frozen=True)
@@ -77,16 +83,27 @@ class ParityReport:
     stochastic: np.ndarray  # (h, w) bool: partly transparent blended surfaces, not compared
     raster_albedo: np.ndarray = field(repr=False)
     pt_albedo: np.ndarray = field(repr=False)
+    # (instance, first index, pixels, agreement) of each primitive the raster image shows
+    primitives: list[tuple[int, int, int, float]] = field(default_factory=list)
 
     def failures(self, agreement: float = AGREEMENT) -> list[str]:
-        return [f"{c.name}: {100 * c.agreement:.2f} % of {c.compared} pixels agree"
-                for c in self.checks.values() if c.agreement < agreement]
+        out = [f"{c.name}: {100 * c.agreement:.2f} % of {c.compared} pixels agree"
+               for c in self.checks.values() if c.agreement < agreement]
+        out += [f"instance {i} primitive at index {first}: {100 * a:.1f} % of {n} pixels agree"
+                for i, first, n, a in self.primitives
+                if n >= PRIMITIVE_PIXELS and a < PRIMITIVE_AGREEMENT]
+        return out
 
     def summary(self) -> str:
         lines = [f"interior pixels: {int(self.interior.sum())} of {self.interior.size} "
                  f"({int(self.stochastic.sum())} more behind partly transparent surfaces)"]
         lines += [f"{c.name:14s} {100 * c.agreement:7.2f} % of {c.compared} pixels agree"
                   for c in self.checks.values()]
+        shown = [p for p in self.primitives if p[2] >= PRIMITIVE_PIXELS]
+        if shown:
+            worst = min(shown, key=lambda p: p[3])
+            lines.append(f"primitives     {len(shown)} seen; the worst, instance {worst[0]} at "
+                         f"index {worst[1]}: {100 * worst[3]:.1f} % of {worst[2]} pixels")
         return "\n".join(lines)
 
     def mismatch_image(self) -> np.ndarray:
@@ -162,4 +179,12 @@ def compare_first_hits(raster: FirstHit, pt: FirstHit, materials: MaterialFlags)
         cos = np.sum(_unit(raster.prepass_normal) * _unit(pt.normal), axis=-1)
         checks.append(Check("prepass normal", plain, plain & ~(cos >= NORMAL_TOLERANCE)))
     return ParityReport({c.name: c for c in checks}, interior, stochastic, raster.albedo,
-                        pt.albedo)
+                        pt.albedo, _per_primitive(r_key, interior & raster.hit, same))
+
+
+def _per_primitive(key: np.ndarray, shown: np.ndarray, same: np.ndarray
+                   ) -> list[tuple[int, int, int, float]]:
+    keys, inverse, counts = np.unique(key[shown], return_inverse=True, return_counts=True)
+    agree = np.bincount(inverse, weights=same[shown], minlength=len(keys))
+    return [(int(k >> 32) - 1, int(k & 0xFFFFFFFF), int(n), float(a / n))
+            for k, n, a in zip(keys, counts, agree, strict=True)]
