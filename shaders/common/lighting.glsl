@@ -14,34 +14,10 @@ vec3 shade(Surface s, vec3 V, vec3 L, vec3 E, vec3 compensation) {
     return (b.diffuse + b.specular * compensation) * E * saturate(dot(s.normal, L));
 }
 
-// glTF KHR_lights_punctual falloff: inverse square, windowed to reach 0 at `range`.
-float range_window(float d, float range) {
-    if (range <= 0.0) return 1.0;
-    float r = d / range;
-    float r2 = r * r;
-    return saturate(1.0 - r2 * r2) * saturate(1.0 - r2 * r2);
-}
-
 vec3 punctual_light(Surface s, vec3 P, vec3 V, vec3 compensation, uint i) {
-    Light l = lights[i];
-    uint type = uint(l.direction_type.w);
     vec3 L;
-    vec3 E = l.color_intensity.rgb;
-    if (type == LIGHT_DIRECTIONAL) {
-        L = -l.direction_type.xyz;
-    } else {
-        vec3 to_light = l.position_range.xyz - P;
-        float d2 = max(dot(to_light, to_light), 1e-8);
-        float d = sqrt(d2);
-        L = to_light / d;
-        E *= range_window(d, l.position_range.w) / d2;
-        if (type == LIGHT_SPOT) {
-            float cos_inner = l.cone.x;
-            float cos_outer = l.cone.y;
-            float cd = dot(-L, l.direction_type.xyz);
-            E *= smoothstep(cos_outer, max(cos_inner, cos_outer + 1e-4), cd);
-        }
-    }
+    float dist;
+    vec3 E = light_irradiance(lights[i], P, L, dist);
     return shade(s, V, L, E, compensation);
 }
 

@@ -13,9 +13,7 @@
 #define ALPHA_MASK 1u
 #define ALPHA_BLEND 2u
 
-#define LIGHT_DIRECTIONAL 0u
-#define LIGHT_POINT 1u
-#define LIGHT_SPOT 2u
+#include "punctual.glsl"
 
 struct Material {
     vec4 base_color;
@@ -57,6 +55,13 @@ struct Light {
 };
 
 layout(set = 0, binding = 1, std430) readonly buffer LightBuffer { Light lights[]; };
+
+// punctual_irradiance of one of the scene's lights
+vec3 light_irradiance(Light l, vec3 P, out vec3 L, out float dist) {
+    return punctual_irradiance(uint(l.direction_type.w), l.position_range.xyz,
+                               l.position_range.w, l.direction_type.xyz, l.cone.xy,
+                               l.color_intensity.rgb, P, L, dist);
+}
 layout(set = 0, binding = 2, std430) readonly buffer MaterialBuffer { Material materials[]; };
 layout(set = 0, binding = 3, std430) readonly buffer InstanceBuffer { Instance instances[]; };
 layout(set = 0, binding = 4, std430) readonly buffer DrawBuffer { Draw draws[]; };
