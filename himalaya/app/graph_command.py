@@ -21,6 +21,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--async-compute", action="store_true",
                    help="plan for a device with an async compute queue")
     p.add_argument("--present", action="store_true", help="the first output is presented")
+    p.add_argument("--random-order", type=int, default=None, metavar="SEED",
+                   help="passes of one level in a random order drawn from SEED")
     p.add_argument("--set", dest="overrides", type=parse_set, action="append", default=[],
                    metavar="PASS.PARAM=VALUE")
     p.set_defaults(run=run)
@@ -32,6 +34,7 @@ def run(args: argparse.Namespace) -> int:
         features=scene_features(args.scene, args.features),
         async_compute=args.async_compute,
         present=args.present,
+        random_order_seed=args.random_order,
         overrides=parse_overrides(args.overrides),
     )
     plan = compile_plan(args.pipeline, options)

@@ -63,10 +63,12 @@ class Renderer:
         env_size: int = 256,
         present: bool = False,
         compose: Callable[[PipelineDoc], PipelineDoc] | None = None,
+        random_order_seed: int | None = None,
     ) -> None:
         """``present``: the pipeline's first output is a swapchain image (the viewer);
         ``compose``: turns each loaded pipeline file into the document compiled (the
-        viewer appends its overlay and image picker)."""
+        viewer appends its overlay and image picker); ``random_order_seed``: passes of
+        one level in a random order (CompileOptions), for tests."""
         from himalaya.app.headless import open_context
         from himalaya.scene.gpu.gpu_scene import GpuScene
         from himalaya.scene.gpu.textures import SceneTextures
@@ -91,7 +93,8 @@ class Renderer:
             settings = {**(settings or {}), "scene_draws": self.gpu_scene.draw_count}
             self._options = CompileOptions(viewport=size, features=frozenset(features),
                                            overrides=overrides or {}, settings=settings,
-                                           present=present)
+                                           present=present,
+                                           random_order_seed=random_order_seed)
             from himalaya.graph.compiler import PlanCache
 
             self._cache = PlanCache()

@@ -77,6 +77,7 @@ class PlanCache:
             options.present,
             tuple(sorted(structural)),
             _freeze(dict(options.settings)),
+            options.random_order_seed,
         )
 
     def get(self, doc: PipelineDoc, options: CompileOptions) -> Plan:

@@ -33,6 +33,9 @@ class CompileOptions:
     # pass name -> {param: value}, applied over the YAML's params (CLI --set, debug UI)
     overrides: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
     settings: Mapping[str, Any] = field(default_factory=dict)  # over the YAML's settings
+    # AMD RPS's check: passes of one level run in an order drawn from this seed instead of
+    # file order, so that work which only worked because of file order shows up
+    random_order_seed: int | None = None
 
 
 @dataclass(frozen=True)

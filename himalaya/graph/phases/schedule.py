@@ -7,11 +7,16 @@ a level, since one image cannot be in two layouts at once: they keep the order t
 gives them, else file order. A read of ``.history`` sees last frame's value and adds no
 edge within the frame, except between readers of that history which need different
 layouts. Passes recorded every frame run after all the others.
+
+Within a level passes keep file order, unless ``random_order_seed`` asks for a random
+one: nothing in a level depends on another pass of it, so any order must give the same
+frame, and a test that renders in several orders finds dependencies the graph missed.
 """
 
 from __future__ import annotations
 
 import itertools
+import random
 
 import networkx as nx
 
@@ -91,9 +96,14 @@ def schedule(state: GraphState) -> GraphState:
             ("passes", first), "dependency cycle: " + "; ".join(steps)
             + ". Break it by writing a new resource or reading a .history"
         )
+    seed = state.options.random_order_seed
+    shuffle = random.Random(seed).shuffle if seed is not None else None
     levels = []
     for gen in nx.topological_generations(dag):
-        levels.append(tuple(sorted(gen, key=lambda name: dag.nodes[name]["index"])))
+        level = sorted(gen, key=lambda name: dag.nodes[name]["index"])
+        if shuffle is not None:
+            shuffle(level)
+        levels.append(tuple(level))
     nodes = state.node_map
     queues = _assign_queues(state, levels, nodes)
     dynamic = {p for p, n in nodes.items() if n.cls.records_every_frame}
