@@ -16,14 +16,17 @@ from typing import TYPE_CHECKING, Any
 from himalaya.rhi import vk
 from himalaya.rhi.bindless import BindlessTable
 from himalaya.rhi.handles import BufferHandle
-from himalaya.rhi.push_descriptors import KIND_TO_TYPE, PushDescriptorWriter, descriptor_type
+from himalaya.rhi.push_descriptors import (
+    KIND_TO_TYPE,
+    PushDescriptorWriter,
+    descriptor_type,
+)
 
 if TYPE_CHECKING:
     from himalaya.rhi.context import Context
 
 GLOBAL_SET = 0
-BINDLESS_SET = 1
-PUSH_SET = 2
+BINDLESS_SET = 1  # set 2 is a pass's own: PASS_SET (push_descriptors.py)
 
 GLOBAL_UBO_BINDING = 0
 # 1 lights, 2 materials, 3 instances, 4 draws, 5 ray-tracing geometry info,

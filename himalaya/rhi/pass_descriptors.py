@@ -13,7 +13,7 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 from himalaya.rhi import vk
-from himalaya.rhi.push_descriptors import PUSH_SET, PushDescriptorWriter
+from himalaya.rhi.push_descriptors import PASS_SET, PushDescriptorWriter
 
 if TYPE_CHECKING:
     from himalaya.rhi.context import Context
@@ -52,7 +52,7 @@ class PassDescriptorSet(PushDescriptorWriter):
         self.flush()
         if self.count:
             vk.lib.vkCmdBindDescriptorSets(
-                cmd, bind_point, layout, PUSH_SET, 1, self._sets, 0, vk.ffi.NULL
+                cmd, bind_point, layout, PASS_SET, 1, self._sets, 0, vk.ffi.NULL
             )
 
     def destroy(self) -> None:

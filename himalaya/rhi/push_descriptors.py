@@ -12,7 +12,8 @@ from himalaya.rhi.resources import Buffer, Image
 if TYPE_CHECKING:
     from himalaya.rhi.context import Context
 
-PUSH_SET = 2
+# set 2: a pass's own slots, a bound set (PassDescriptorSet) or pushed descriptors
+PASS_SET = 2
 
 KIND_TO_TYPE: dict[str, int] = {
     "sampled": vk.VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,
@@ -140,4 +141,4 @@ class PushDescriptorWriter:
             missing = ", ".join(f"{i} ({self.kinds[i]})" for i in sorted(self._unset))
             raise RuntimeError(f"push descriptors: bindings never written: {missing}")
         if self.count:
-            self._push(cmd, bind_point, layout, PUSH_SET, self.count, self.writes)
+            self._push(cmd, bind_point, layout, PASS_SET, self.count, self.writes)
