@@ -76,7 +76,6 @@ class _Primitive:
     index_count: int
     vertex_offset: int
     material: int
-    double_sided: bool
 
 
 BlasKey = tuple[int, bool]  # (mesh index, double-sided)
@@ -103,10 +102,10 @@ def _mesh_primitives(arrays: SceneArrays, scene: SceneData) -> dict[BlasKey, lis
         for d in by_instance[start:end]:
             if d["index_count"] < 3:
                 continue
-            two = bool(double_sided[d["material"]])
-            groups.setdefault((mesh, two), []).append(_Primitive(
+            key = (mesh, bool(double_sided[d["material"]]))
+            groups.setdefault(key, []).append(_Primitive(
                 int(d["first_index"]), int(d["index_count"]), int(d["vertex_offset"]),
-                int(d["material"]), two))
+                int(d["material"])))
     return dict(sorted(groups.items()))
 
 
@@ -217,6 +216,8 @@ class SceneAccel:
         return self.builder.ctx.resources.buffer(self.geometry_info).address
 
     def stats(self) -> dict[str, int]:
+        """Counts and bytes; ``instances`` counts TLAS instances (a scene instance whose
+        mesh mixes single- and double-sided primitives has two)."""
         return {
             "blases": len(self.blases),
             "instances": len(self.tlas_instances),
