@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from himalaya.graph.plan import Plan
+from himalaya.graph.plan import Plan, PlannedSlot
 
 
 def to_json(plan: Plan) -> str:
@@ -23,7 +23,7 @@ def to_text(plan: Plan) -> str:
         for name in names:
             p = plan.pass_(name)
             wiring = ", ".join(
-                f"{s.slot}={s.resource}{'.history' if s.history else ''}"
+                f"{s.slot}={s.resource}{'.history' if s.history else ''}{_range(s)}"
                 for s in p.slots if s.resource
             )
             lines.append(f"    {p.name:<20} {p.type:<16} {p.queue:<14} {wiring}")
@@ -62,6 +62,16 @@ def _q(s: str) -> str:
 
 
 NL = "\\n"  # a line break inside a DOT label
+
+
+def _range(s: PlannedSlot) -> str:
+    """The ``@`` suffix a pipeline file would write for the slot's subresources."""
+    parts = []
+    for name, span in (("mip", s.mips), ("layer", s.layers)):
+        if span is not None:
+            base, count = span
+            parts.append(f"{name}{base}" if count == 1 else f"{name}s{base}-{base + count - 1}")
+    return "@" + ",".join(parts) if parts else ""
 
 
 def to_dot(plan: Plan) -> str:

@@ -14,6 +14,9 @@ class PlannedSlot:
     history: bool
     descriptor: str | None  # push-descriptor kind, None for attachments/vertex/...
     binding: int | None  # binding in the pass's push-descriptor set
+    # the subresources wired, (base, count); None: all of them
+    mips: tuple[int, int] | None = None
+    layers: tuple[int, int] | None = None
 
 
 @dataclass(frozen=True)
@@ -58,6 +61,18 @@ class Resource:
     # layout at the start of a frame of the image in the current role and, for temporal
     # resources, in the history role: where the executor puts images before frame 0
     entry_layouts: tuple[str | None, str | None] = (None, None)
+    cube: bool = False
+    # where the frame uses its mips/layers apart: each piece's entry layouts (current,
+    # history) and final layout; empty when the image is used whole
+    pieces: tuple[PieceLayout, ...] = ()
+
+
+@dataclass(frozen=True)
+class PieceLayout:
+    mips: tuple[int, int]  # (base, count)
+    layers: tuple[int, int]
+    entry_layouts: tuple[str | None, str | None]
+    final_layout: str | None
 
 
 @dataclass(frozen=True)
@@ -84,9 +99,17 @@ class Barrier:
     kind: str = "barrier"  # barrier | release | acquire
     src_queue: str | None = None
     dst_queue: str | None = None
+    # the subresources it covers, (base, count); None: every mip / every layer
+    mips: tuple[int, int] | None = None
+    layers: tuple[int, int] | None = None
 
     def describe(self) -> str:
         res = self.resource + (".history" if self.history else "")
+        for name, span in (("mip", self.mips), ("layer", self.layers)):
+            if span is not None:
+                base, count = span
+                res += f" {name} {base}" if count == 1 else \
+                    f" {name}s {base}-{base + count - 1}"
         lay = f" {self.old_layout}->{self.new_layout}" if self.new_layout else ""
         q = f" {self.kind} {self.src_queue}->{self.dst_queue}" if self.kind != "barrier" else ""
         return (
@@ -148,6 +171,13 @@ class Plan:
             if b.level == level and b.queue == queue and b.kind != "release"
         ]
 
+    def _ranges(self, b: Barrier) -> dict[str, list[int] | None]:
+        """A barrier's mips and layers as [base, count] (null for buffers)."""
+        r = self.resource(b.resource)
+        if r.type != "image":
+            return {"mips": None, "layers": None}
+        return {"mips": list(b.mips or (0, r.mips)), "layers": list(b.layers or (0, r.layers))}
+
     def to_dict(self) -> dict[str, Any]:
         return {
             "pipeline": self.pipeline,
@@ -178,6 +208,7 @@ class Plan:
                     "samples": r.samples,
                     "layers": r.layers,
                     "mips": r.mips,
+                    "cube": r.cube,
                     "usage": list(r.usage),
                 }
                 for r in self.resources
@@ -198,6 +229,7 @@ class Plan:
                     "kind": b.kind,
                     "src_queue": b.src_queue,
                     "dst_queue": b.dst_queue,
+                    **self._ranges(b),
                 }
                 for b in self.barriers
             ],

@@ -11,28 +11,54 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from himalaya.graph.errors import GraphError, GraphErrors
+from himalaya.graph.subresources import Selection, parse_wiring
 from himalaya.graph.yaml_source import YamlSource, load_yaml, load_yaml_file
 
 NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 HISTORY_SUFFIX = ".history"
 # pydantic appends the union member it tried to an error's location
-_UNION_TAGS = frozenset({"str", "float", "int", "bool", "tuple[int,int]"})
+_UNION_TAGS = frozenset({"str", "float", "int", "bool", "tuple[int,int]", "RelativeSize",
+                         "literal['full']"})
 
 
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
+class RelativeSize(_Strict):
+    """A size that is a fraction of another graph image's (``{of: hdr, scale: 0.5}``)."""
+
+    of: str
+    scale: float = Field(1.0, gt=0, le=16)
+
+    @field_validator("of")
+    @classmethod
+    def _of(cls, v: str) -> str:
+        if not NAME.match(v):
+            raise ValueError(f"'{v}' is not a valid resource name")
+        return v
+
+
 class ResourceSpec(_Strict):
     """Overrides of a graph resource's description (the producing pass gives the rest)."""
 
     format: str | None = None
-    size: str | float | tuple[int, int] | None = Field(
-        None, description="'viewport', 'half', 'quarter', a scale factor, or [width, height]"
+    size: RelativeSize | str | float | tuple[int, int] | None = Field(
+        None, description="'viewport', 'half', 'quarter', a scale factor, [width, height] "
+        "or {of: RESOURCE, scale: S}"
     )
     samples: Literal[1, 2, 4, 8] | None = None
     layers: int | None = Field(None, ge=1)
-    mips: int | None = Field(None, ge=1)
+    mips: int | Literal["full"] | None = Field(
+        None, description="mip count, or 'full' for a chain down to 1x1")
+    cube: bool | None = Field(None, description="cube-compatible (layers a multiple of 6)")
+
+    @field_validator("mips")
+    @classmethod
+    def _mips(cls, v: object) -> object:
+        if isinstance(v, int) and v < 1:
+            raise ValueError("mips must be at least 1 (or 'full')")
+        return v
 
     @field_validator("size")
     @classmethod
@@ -55,10 +81,12 @@ class PassSpec(_Strict):
     @field_validator("reads", "writes")
     @classmethod
     def _wiring(cls, v: dict[str, str]) -> dict[str, str]:
-        for slot, res in v.items():
+        for slot, wired in v.items():
+            # the range after '@' is checked where the slot's line is known (validate)
+            res = wired.partition("@")[0]
             base = res[: -len(HISTORY_SUFFIX)] if res.endswith(HISTORY_SUFFIX) else res
             if not NAME.match(base):
-                raise ValueError(f"'{res}' (slot {slot}) is not a valid resource name")
+                raise ValueError(f"'{wired}' (slot {slot}) is not a valid resource name")
         return v
 
 
@@ -124,6 +152,13 @@ def load_pipeline(path: str | Path) -> PipelineDoc:
 
 def parse_pipeline(text: str, file: str = "<string>") -> PipelineDoc:
     return _from_source(load_yaml(text, file))
+
+
+def split_wiring(wired: str) -> tuple[str, bool, Selection]:
+    """``name[.history][@range]`` as (name, reads history, subresource range)."""
+    res, selection = parse_wiring(wired)
+    name, history = split_history(res)
+    return name, history, selection
 
 
 def split_history(resource: str) -> tuple[str, bool]:

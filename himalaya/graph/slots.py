@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import StrEnum
+from functools import cached_property
 from typing import Any, Literal
 
 
@@ -88,11 +89,13 @@ DESCRIPTOR_KIND: dict[Usage, str] = {
 
 @dataclass(frozen=True)
 class Size:
-    """An image size: relative to the viewport (``scale``) or absolute (``width``/``height``)."""
+    """An image size: relative to the viewport (``scale``), relative to another graph
+    image (``of`` and ``scale``: Granite's size classes), or absolute (``width``/``height``)."""
 
     scale: float | None = 1.0
     width: int | None = None
     height: int | None = None
+    of: str | None = None  # the graph resource this size is a fraction of
 
     @staticmethod
     def relative(scale: float = 1.0) -> Size:
@@ -102,30 +105,53 @@ class Size:
     def absolute(width: int, height: int) -> Size:
         return Size(scale=None, width=width, height=height)
 
+    @staticmethod
+    def of_resource(resource: str, scale: float = 1.0) -> Size:
+        return Size(scale=scale, of=resource)
+
     @property
     def is_relative(self) -> bool:
-        return self.scale is not None
+        """Relative to the viewport, directly: a size relative to another image is as
+        relative as that image (the resources phase follows the chain)."""
+        return self.scale is not None and self.of is None
 
-    def resolve(self, viewport: tuple[int, int]) -> tuple[int, int]:
+    def resolve(
+        self, viewport: tuple[int, int], base: tuple[int, int] | None = None
+    ) -> tuple[int, int]:
+        """``base``: the resolved size of ``of``, for a size relative to another image."""
         if self.scale is not None:
-            w, h = viewport
+            w, h = base if self.of is not None and base is not None else viewport
             return (max(1, round(w * self.scale)), max(1, round(h * self.scale)))
         assert self.width is not None and self.height is not None
         return (self.width, self.height)
 
     def describe(self) -> str:
         if self.scale is not None:
-            return "viewport" if self.scale == 1.0 else f"viewport*{self.scale:g}"
+            base = self.of or "viewport"
+            return base if self.scale == 1.0 else f"{base}*{self.scale:g}"
         return f"{self.width}x{self.height}"
+
+
+# ``ImageDesc.mips`` value for a whole chain down to 1x1: floor(log2(max(w, h))) + 1
+FULL_MIPS = 0
+
+
+def mip_count(mips: int, width: int, height: int) -> int:
+    """The number of mips ``mips`` means for an image of this size."""
+    return max(width, height).bit_length() if mips == FULL_MIPS else mips
 
 
 @dataclass(frozen=True)
 class ImageDesc:
+    """What a writing slot creates. ``mips`` may be ``FULL_MIPS`` (a whole chain);
+    ``cube`` asks for a cube-compatible image (layers a multiple of 6, square)."""
+
     format: str
     size: Size = Size()
     samples: int = 1
     layers: int = 1
     mips: int = 1
+    cube: bool = False
 
 
 @dataclass(frozen=True)
@@ -169,6 +195,8 @@ class Slot:
     the formats it accepts. ``history`` marks a read of the previous frame's contents.
     For attachments, ``load`` says what happens to the old contents and ``clear`` the value.
     ``resolve_of`` names the multisampled attachment slot that a RESOLVE slot resolves.
+    ``mips``/``layers`` restrict the slot to a subresource range (base, count; count None:
+    to the last), within whatever range the pipeline file wires it to.
     """
 
     name: str
@@ -184,14 +212,17 @@ class Slot:
     clear: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
     resolve_of: str | None = None
     stages: tuple[str, ...] | None = None
+    mips: tuple[int, int | None] | None = None
+    layers: tuple[int, int | None] | None = None
 
-    @property
+    # cached: the compiler asks these for every use in every phase
+    @cached_property
     def writes(self) -> bool:
         if self.usage in (Usage.COLOR_ATTACHMENT, Usage.DEPTH_ATTACHMENT):
             return True
         return self.usage in WRITING_USAGES
 
-    @property
+    @cached_property
     def reads(self) -> bool:
         if self.usage in (Usage.COLOR_ATTACHMENT, Usage.DEPTH_ATTACHMENT):
             return self.load == "load"

@@ -8,11 +8,14 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 from typing import TYPE_CHECKING, Any
 
 from himalaya.graph.pass_api import Pass, PassParams
 from himalaya.graph.schema import PipelineDoc
 from himalaya.graph.slots import BufferDesc, ImageDesc, Slot
+from himalaya.graph.subresources import Selection, Subrange
+from himalaya.graph.subresources import atoms as split_atoms
 
 if TYPE_CHECKING:
     import ast
@@ -47,12 +50,15 @@ class Use:
     resource: str
     history: bool
     loc: tuple[str | int, ...]  # where in the YAML the wiring is, for errors
+    # the range asked for (file, then slot)
+    selection: Selection = field(default_factory=Selection)
+    sub: Subrange | None = None  # that range in the image; None for buffers
 
-    @property
+    @cached_property
     def writes(self) -> bool:
         return self.slot.writes and not self.history
 
-    @property
+    @cached_property
     def creates(self) -> bool:
         """Writes without reading the old contents: starts the resource's value."""
         return self.writes and not self.slot.reads
@@ -87,12 +93,28 @@ class ResourceDecl:
 
 
 @dataclass(frozen=True)
+class Extent:
+    """An image's resolved size at the compile's viewport."""
+
+    width: int
+    height: int
+    mips: int
+    layers: int
+    viewport_relative: bool  # it follows the viewport (directly or through ``of``)
+
+    @cached_property
+    def whole(self) -> Subrange:
+        return Subrange(0, self.mips, 0, self.layers)
+
+
+@dataclass(frozen=True)
 class GraphState:
     doc: PipelineDoc
     options: CompileOptions
     settings: Mapping[str, Any]
     nodes: tuple[Node, ...] = ()
     decls: Mapping[str, ResourceDecl] = field(default_factory=dict)
+    extents: Mapping[str, Extent] = field(default_factory=dict)  # images only
     culled: Mapping[str, str] = field(default_factory=dict)  # pass -> reason
     dag: nx.DiGraph | None = None
     levels: tuple[tuple[str, ...], ...] = ()
@@ -110,6 +132,25 @@ class GraphState:
 
     def active_nodes(self) -> list[Node]:
         return [n for n in self.nodes if n.name not in self.culled]
+
+    def atoms(self, name: str) -> list[Subrange | None]:
+        """The pieces of image ``name`` that the active passes use separately (one piece,
+        the whole image, where every use takes all of it); ``[None]`` for a buffer."""
+        ext = self.extents.get(name)
+        if ext is None:
+            return [None]
+        parts = self._partial_uses.get(name)
+        return [ext.whole] if not parts else split_atoms(ext.whole, parts)
+
+    @cached_property
+    def _partial_uses(self) -> dict[str, list[Subrange]]:
+        """Resource -> the ranges of its active uses that do not take the whole image."""
+        out: dict[str, list[Subrange]] = {}
+        for n in self.active_nodes():
+            for u in n.uses:
+                if u.sub is not None and u.sub is not self.extents[u.resource].whole:
+                    out.setdefault(u.resource, []).append(u.sub)
+        return out
 
     def describe(self) -> str:
         lines = [f"pipeline {self.doc.spec.pipeline} ({self.doc.file})"]

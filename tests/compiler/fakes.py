@@ -162,3 +162,8 @@ def _history_sample(p, s):
 _ui = fake("ui", kind="graphics")(lambda p, s: [sampled("background"),
                                                 color_attachment("target", ImageDesc("rgba8"))])
 _ui.records_every_frame = True
+
+
+@fake("upmix")
+def _upmix(p, s):
+    return [sampled("src"), storage_read_write("dst")]

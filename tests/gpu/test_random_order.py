@@ -21,7 +21,7 @@ from himalaya.graph.state import CompileOptions
 pytestmark = pytest.mark.gpu
 PIPELINES = Path(__file__).resolve().parents[2] / "pipelines"
 SEEDS = (1, 2, 3)
-EXAMPLES = ("async_overlap", "fan_in", "temporal", "triangle", "bench_25")
+EXAMPLES = tuple(sorted(p.stem for p in (PIPELINES / "examples").glob("*.yaml")))
 
 
 def _render_scene(ctx: Any, pipeline: str, seed: int | None) -> np.ndarray:

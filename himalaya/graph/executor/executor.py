@@ -284,12 +284,13 @@ class Executor:
             self._record()
             self.reset_history()
 
-    def readback(self, resource: str | None = None) -> np.ndarray:
-        """The resource as the last rendered frame left it (the first output by default)."""
+    def readback(self, resource: str | None = None, mip: int = 0, layer: int = 0) -> np.ndarray:
+        """The resource as the last rendered frame left it (the first output by default);
+        for an image, its mip ``mip`` of layer ``layer``."""
         self.wait_idle()
         assert self._phys is not None
         return read_now(self.ctx, self._plan, self._phys, (self.frame - 1) % FRAMES_IN_FLIGHT,
-                        resource or self._plan.outputs[0])
+                        resource or self._plan.outputs[0], mip, layer)
 
     def read_later(self, resources: Sequence[str]) -> FrameReadback:
         """Copies of images as the last rendered frame left them, made on the GPU after it
@@ -476,7 +477,8 @@ class Executor:
         if prepared.scope is not None:
             prepared.scope.begin(cmd)
         self._passes[name].record(
-            Recording(self.ctx, cmd, slot, prepared.writer, prepared.resources, self.scene))
+            Recording(self.ctx, cmd, slot, prepared.writer, prepared.resources, self.scene,
+                      prepared.subresources))
         if prepared.scope is not None:
             prepared.scope.end(cmd)
         ts.write(cmd, 2 * index + 1, "ALL_COMMANDS")

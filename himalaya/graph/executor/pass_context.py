@@ -6,6 +6,7 @@ from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from typing import Any
 
+from himalaya.graph.subresources import Subrange
 from himalaya.rhi import vk
 from himalaya.rhi.context import Context
 from himalaya.rhi.pipelines import GraphicsDesc, Pipeline
@@ -102,12 +103,14 @@ class Recording:
         descriptors: Any,
         resources: dict[str, Image | Buffer],
         scene: Any = None,
+        subresources: Mapping[str, Subrange] | None = None,
     ) -> None:
         self._ctx = ctx
         self._cmd = cmd
         self._slot = frame_slot
         self._descriptors = descriptors
         self._resources = resources
+        self._subs = subresources or {}
         self.scene = scene
 
     @property
@@ -131,9 +134,30 @@ class Recording:
         assert isinstance(obj, Buffer), f"slot '{slot}' is an image"
         return obj
 
-    def extent(self, slot: str) -> tuple[int, int]:
-        d = self.image(slot).desc
-        return (d.width, d.height)
+    def subresource(self, slot: str) -> Subrange:
+        """The mips and layers of the image wired to ``slot`` that the pass may touch."""
+        img = self.image(slot)
+        return self._subs.get(slot) or Subrange(0, img.desc.mips, 0, img.desc.layers)
+
+    def extent(self, slot: str, mip: int = 0) -> tuple[int, int]:
+        """The size of mip ``mip`` of the slot's range (0: its first)."""
+        img = self.image(slot)
+        w, h, _ = img.desc.mip_size(self.subresource(slot).mip + mip)
+        return (w, h)
+
+    def view(self, slot: str, mip: int = 0, layer: int | None = None) -> Any:
+        """A view of one mip of the slot's range (``mip`` counts from the range's first),
+        all of its layers, or one (``layer``, likewise from the range's first)."""
+        img = self.image(slot)
+        sub = self.subresource(slot)
+        if not 0 <= mip < sub.mips:
+            raise IndexError(f"slot '{slot}' has mips 0-{sub.mips - 1}, not {mip}")
+        if layer is None:
+            array = vk.VK_IMAGE_VIEW_TYPE_2D_ARRAY if sub.layers > 1 else None
+            return img.subview(sub.mip + mip, 1, sub.layer, sub.layers, view_type=array)
+        if not 0 <= layer < sub.layers:
+            raise IndexError(f"slot '{slot}' has layers 0-{sub.layers - 1}, not {layer}")
+        return img.layer_view(sub.layer + layer, sub.mip + mip)
 
     def bind(self, pipeline: Pipeline) -> None:
         pipeline.bind(self._cmd)

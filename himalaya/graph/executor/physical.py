@@ -53,7 +53,7 @@ class PhysicalResources:
                     desc = ImageDesc(
                         r.format, r.width, r.height, mips=r.mips, layers=r.layers,
                         samples=r.samples, usage=_flags("VK_IMAGE_USAGE_", r.usage),
-                        queue_families=families,
+                        queue_families=families, cube=r.cube,
                     )
                     handles.append(ctx.resources.create_image(name, desc))
                 else:
@@ -84,32 +84,36 @@ class PhysicalResources:
             if r.type != "image":
                 continue
             temporal = r.kind == "temporal"
+            # an image used in pieces enters the frame with a layout per piece
+            pieces = [(p.entry_layouts, {"base_mip": p.mips[0], "mip_count": p.mips[1],
+                                         "base_layer": p.layers[0], "layer_count": p.layers[1]})
+                      for p in r.pieces] or [(r.entry_layouts, {})]
             for history in ((False, True) if temporal else (False,)):
-                layout = r.entry_layouts[1 if history else 0]
-                if temporal or layout not in (None, "UNDEFINED"):
-                    # frame 0 has parity 0
-                    jobs.append((self.ctx.resources.get(phys.handle(0, history)), temporal,
-                                 layout))
+                img = self.ctx.resources.get(phys.handle(0, history))  # frame 0: parity 0
+                for entry, sub in pieces:
+                    layout = entry[1 if history else 0]
+                    if temporal or layout not in (None, "UNDEFINED"):
+                        jobs.append((img, temporal, layout, sub))
         if not jobs:
             return
 
         def record(cmd) -> None:
             to_dst = [ImageBarrier(img.vk, img.aspect, "NONE", "NONE", "CLEAR", "TRANSFER_WRITE",
-                                   "UNDEFINED", "TRANSFER_DST_OPTIMAL")
-                      for img, clear, _ in jobs if clear]
+                                   "UNDEFINED", "TRANSFER_DST_OPTIMAL", **sub)
+                      for img, clear, _, sub in jobs if clear]
             BarrierBatch(to_dst).record(cmd)
-            for img, clear, _ in jobs:
+            for img, clear, _, sub in jobs:
                 if clear:
-                    _clear(cmd, img)
+                    _clear(cmd, img, sub)
             after = []
-            for img, clear, layout in jobs:
+            for img, clear, layout, sub in jobs:
                 old = "TRANSFER_DST_OPTIMAL" if clear else "UNDEFINED"
                 new = layout if layout not in (None, "UNDEFINED") else old
                 if new != old:
                     after.append(ImageBarrier(img.vk, img.aspect, "CLEAR" if clear else "NONE",
                                               "TRANSFER_WRITE" if clear else "NONE",
                                               "ALL_COMMANDS", ["MEMORY_READ", "MEMORY_WRITE"],
-                                              old, new))
+                                              old, new, **sub))
             BarrierBatch(after).record(cmd)
 
         self.ctx.commands.immediate(record)
@@ -123,10 +127,12 @@ class PhysicalResources:
         self.by_name.clear()
 
 
-def _clear(cmd, image) -> None:
+def _clear(cmd, image, sub: dict[str, int]) -> None:
     rng = vk.VkImageSubresourceRange(
-        aspectMask=image.aspect, baseMipLevel=0, levelCount=vk.VK_REMAINING_MIP_LEVELS,
-        baseArrayLayer=0, layerCount=vk.VK_REMAINING_ARRAY_LAYERS,
+        aspectMask=image.aspect, baseMipLevel=sub.get("base_mip", 0),
+        levelCount=sub.get("mip_count", vk.VK_REMAINING_MIP_LEVELS),
+        baseArrayLayer=sub.get("base_layer", 0),
+        layerCount=sub.get("layer_count", vk.VK_REMAINING_ARRAY_LAYERS),
     )
     if image.aspect & vk.VK_IMAGE_ASPECT_DEPTH_BIT:
         value = vk.VkClearDepthStencilValue(depth=0.0, stencil=0)

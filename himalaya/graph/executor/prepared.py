@@ -7,8 +7,10 @@ from dataclasses import dataclass
 from typing import Any
 
 from himalaya.graph.executor.physical import PhysicalResources
-from himalaya.graph.plan import Barrier, Plan, PlannedPass
+from himalaya.graph.plan import Barrier, Plan, PlannedPass, PlannedSlot
 from himalaya.graph.slots import Slot, Usage
+from himalaya.graph.subresources import Subrange
+from himalaya.rhi import vk
 from himalaya.rhi.barriers import BarrierBatch, BufferBarrier, ImageBarrier
 from himalaya.rhi.context import Context
 from himalaya.rhi.pass_descriptors import PassDescriptorSet
@@ -25,6 +27,35 @@ class PreparedPass:
     writer: PassDescriptorSet
     scope: RenderingScope | None
     resources: dict[str, Image | Buffer]  # wired slot -> the object bound this parity
+    # wired image slot -> its subresources (mip, mips, layer, layers)
+    subresources: dict[str, Subrange]
+
+
+@dataclass(frozen=True)
+class _Target:
+    view: Any
+    extent: tuple[int, int]
+    layers: int
+
+
+def slot_subrange(ps: PlannedSlot, image: Image) -> Subrange:
+    d = image.desc
+    mips = ps.mips or (0, d.mips)
+    layers = ps.layers or (0, d.layers)
+    return Subrange(mips[0], mips[1], layers[0], layers[1])
+
+
+def slot_view(image: Image, sub: Subrange, usage: Usage) -> Any:
+    """The view a slot binds: all of its range when sampled; its first mip for storage
+    images and attachments, which take one mip (``rec.view`` reaches the others)."""
+    whole = sub == Subrange(0, image.desc.mips, 0, image.desc.layers)
+    if usage is Usage.SAMPLED:
+        return image.view if whole else image.subview(sub.mip, sub.mips, sub.layer, sub.layers)
+    if whole and sub.mips == 1 and not image.desc.cube:
+        return image.view
+    # storage images and layered attachments see a cube's faces as an array
+    array = vk.VK_IMAGE_VIEW_TYPE_2D_ARRAY if sub.layers > 1 else None
+    return image.subview(sub.mip, 1, sub.layer, sub.layers, view_type=array)
 
 
 def push_kinds(planned: PlannedPass) -> tuple[str, ...]:
@@ -44,25 +75,33 @@ def prepare_pass(
 ) -> PreparedPass:
     writer = PassDescriptorSet(ctx, push_kinds(planned))
     wired: dict[str, Image | Buffer] = {}
-    views: dict[str, Image] = {}
+    subs: dict[str, Subrange] = {}
+    views: dict[str, _Target] = {}
     for ps in planned.slots:
         slot = slots[ps.slot]
         # an optional slot left unwired reads a black 1x1 image or a zeroed buffer
         obj: Any = default_buffer if slot.resource_type == "buffer" else default_image
+        view = None
         if ps.resource is not None:
             obj = ctx.resources.get(phys[ps.resource].handle(parity, ps.history))
             wired[ps.slot] = obj
             if isinstance(obj, Image):
-                views[ps.slot] = obj
+                sub = subs[ps.slot] = slot_subrange(ps, obj)
+                view = slot_view(obj, sub, slot.usage)
+                w, h, _ = obj.desc.mip_size(sub.mip)
+                views[ps.slot] = _Target(view, (w, h), sub.layers)
         if ps.binding is not None:
-            writer.update(ps.binding, obj, sampler=ctx.resources.sampler(slot.sampler))
+            writer.update(ps.binding, obj, sampler=ctx.resources.sampler(slot.sampler),
+                          view=view)
     scope = None
     if planned.kind == "graphics" and not manual_rendering:
         scope = _scope(planned, slots, views)
-    return PreparedPass(planned, slots, writer, scope, wired)
+    return PreparedPass(planned, slots, writer, scope, wired, subs)
 
 
-def _scope(planned: PlannedPass, slots: dict[str, Slot], views: dict[str, Image]) -> RenderingScope:
+def _scope(
+    planned: PlannedPass, slots: dict[str, Slot], views: dict[str, _Target]
+) -> RenderingScope:
     resolves = {
         slots[s.slot].resolve_of: views[s.slot]
         for s in planned.slots
@@ -75,8 +114,8 @@ def _scope(planned: PlannedPass, slots: dict[str, Slot], views: dict[str, Image]
         if img is None or slot.usage not in (Usage.COLOR_ATTACHMENT, Usage.DEPTH_ATTACHMENT,
                                              Usage.DEPTH_READ):
             continue
-        extent = extent or (img.desc.width, img.desc.height)
-        layers = img.desc.layers
+        extent = extent or img.extent
+        layers = img.layers
         if slot.usage is Usage.COLOR_ATTACHMENT:
             target = resolves.get(slot.name)
             colors.append(ColorAttachment(
@@ -126,8 +165,13 @@ def barrier_batch(
                   b.dst_stage.split("|"), b.dst_access.split("|"))
         if isinstance(obj, Image):
             assert b.old_layout is not None and b.new_layout is not None
+            sub: dict[str, int] = {}
+            if b.mips is not None:
+                sub.update(base_mip=b.mips[0], mip_count=b.mips[1])
+            if b.layers is not None:
+                sub.update(base_layer=b.layers[0], layer_count=b.layers[1])
             images.append(ImageBarrier(obj.vk, obj.aspect, *stages, b.old_layout, b.new_layout,
-                                       **queues))
+                                       **queues, **sub))
         else:
             buffers.append(BufferBarrier(obj.vk, *stages, **queues))
     return BarrierBatch(images, buffers)

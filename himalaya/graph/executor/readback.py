@@ -98,12 +98,20 @@ def read_after_frame(ctx: Context, plan: Plan, phys: PhysicalResources,
 
 
 def read_now(ctx: Context, plan: Plan, phys: PhysicalResources, parity: int,
-             name: str) -> np.ndarray:
-    """Resource ``name`` as the frame last submitted in slot ``parity`` left it; the
-    device must be idle."""
+             name: str, mip: int = 0, layer: int = 0) -> np.ndarray:
+    """Resource ``name`` (one mip of one layer of an image) as the frame last submitted in
+    slot ``parity`` left it; the device must be idle."""
     r = plan.resource(name)
     handle = phys[name].handle(parity, False)
     if r.type == "buffer":
         return readback_buffer(ctx, handle)
-    assert r.final_layout is not None
-    return readback_image(ctx, handle, r.final_layout)
+    if not (0 <= mip < r.mips and 0 <= layer < r.layers):
+        raise ValueError(f"'{name}' has mips 0-{r.mips - 1} and layers 0-{r.layers - 1}; "
+                         f"there is no mip {mip}, layer {layer}")
+    layout = r.final_layout
+    for piece in r.pieces:
+        if piece.mips[0] <= mip < sum(piece.mips) and piece.layers[0] <= layer < sum(piece.layers):
+            layout = piece.final_layout
+    if layout is None:
+        raise ValueError(f"'{name}' mip {mip} layer {layer} is not used this frame")
+    return readback_image(ctx, handle, layout, mip, layer)

@@ -7,6 +7,10 @@ is the state at its end: the first write of a frame waits for last frame's reade
 now being read as ``.history`` next frame. The swapchain image starts UNDEFINED at the
 acquire semaphore's wait stage (COLOR_ATTACHMENT_OUTPUT) and ends in PRESENT_SRC_KHR.
 
+An image whose mips or layers are used apart is followed piece by piece (the atoms of
+``himalaya.graph.subresources``); barriers of neighbouring pieces that agree in everything
+else are merged back into one range.
+
 Barriers of one level and queue form one batch. Where a resource moves between queue
 families with its contents, a release (after the level, on the old queue) and an acquire
 (before the level, on the new queue) are emitted; the semaphore between the two segments
@@ -17,8 +21,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 
-from himalaya.graph.plan import Barrier
+from himalaya.graph.plan import Barrier, PieceLayout
 from himalaya.graph.state import GraphState
+from himalaya.graph.subresources import Subrange, merge
 from himalaya.graph.usage import Access, slot_access
 from himalaya.rhi.formats import FORMATS
 
@@ -51,7 +56,9 @@ class _State:
     level: int = -1
 
 
-def _steps(state: GraphState, name: str, history: bool) -> list[_Step]:
+def _steps(
+    state: GraphState, name: str, history: bool, atom: Subrange | None = None
+) -> list[_Step]:
     nodes = state.node_map
     decl = state.decls[name]
     is_depth = decl.image is not None and FORMATS[decl.image.format].depth
@@ -62,6 +69,8 @@ def _steps(state: GraphState, name: str, history: bool) -> list[_Step]:
             n = nodes[pname]
             for u in n.uses:
                 if u.resource != name or u.history != history:
+                    continue
+                if atom is not None and u.sub is not None and not u.sub.overlaps(atom):
                     continue
                 resolved = any(x.slot.resolve_of == u.slot.name for x in n.uses)
                 acc = slot_access(u.slot, n.kind, is_depth=is_depth, resolved=resolved)
@@ -82,39 +91,90 @@ def barriers(state: GraphState) -> GraphState:
     resources = dict(state.resources)
     presented = state.doc.spec.outputs[0] if state.options.present else None
     for name, res in state.resources.items():
-        steps = _steps(state, name, False)
-        if res.kind == "temporal":
-            steps += _steps(state, name, True)
+        atoms = state.atoms(name)
+        temporal = res.kind == "temporal"
+        per_atom = []
+        for atom in atoms:
+            within = atom if len(atoms) > 1 else None  # one piece: every use holds it
+            steps = _steps(state, name, False, within)
+            if temporal:
+                steps += _steps(state, name, True, within)
+            per_atom.append((atom, steps))
+        every = [s for _, steps in per_atom for s in steps]
         concurrent = any(
-            a.level == b.level and a.queue != b.queue for a in steps for b in steps
+            a.level == b.level and a.queue != b.queue for a in every for b in every
         )
         emitted: list[Barrier] = []
-        current = [s for s in steps if not s.history]
-        if name == presented:
-            s = _State("UNDEFINED", "graphics", write_stages=frozenset({ACQUIRE_STAGE}))
-            s = _walk(name, steps, s, emitted, concurrent)
-            emitted.append(Barrier(
-                -1, "graphics", None, name, False, _names(s.write_stages | s.read_stages),
-                "NONE", _names(s.write_access), "NONE", s.layout, "PRESENT_SRC_KHR"))
-            final_layout = "PRESENT_SRC_KHR"
-        else:
-            start = _State("UNDEFINED" if res.type == "image" else None, steps[0].queue)
-            end = _walk(name, steps, start, [], concurrent)
-            _walk(name, steps, end, emitted, concurrent)
-            final_layout = current[-1].access.layout if current else None
-        # a role enters the frame as the role before it in the cycle left the image
-        history = [s for s in steps if s.history]
-        entry = (steps[-1].access.layout, final_layout if history else None)
-        out.extend(emitted)
+        pieces: list[PieceLayout] = []
+        final_queue = None
+        for atom, steps in per_atom:
+            if not steps:
+                continue  # a piece no active pass touches stays as it is
+            mine: list[Barrier] = []
+            current = [s for s in steps if not s.history]
+            if name == presented:
+                s = _State("UNDEFINED", "graphics", write_stages=frozenset({ACQUIRE_STAGE}))
+                s = _walk(name, steps, s, mine, concurrent)
+                mine.append(Barrier(
+                    -1, "graphics", None, name, False, _names(s.write_stages | s.read_stages),
+                    "NONE", _names(s.write_access), "NONE", s.layout, "PRESENT_SRC_KHR"))
+                final_layout = "PRESENT_SRC_KHR"
+            else:
+                start = _State("UNDEFINED" if res.type == "image" else None, steps[0].queue)
+                end = _walk(name, steps, start, [], concurrent)
+                _walk(name, steps, end, mine, concurrent)
+                final_layout = current[-1].access.layout if current else None
+            # a role enters the frame as the role before it in the cycle left the image
+            history = [s for s in steps if s.history]
+            entry = (steps[-1].access.layout, final_layout if history else None)
+            if current and (final_queue is None or atom is None or atom.mip == 0):
+                final_queue = current[-1].queue
+            whole = len(atoms) == 1
+            if atom is not None and not whole:
+                mine = [replace(b, mips=(atom.mip, atom.mips), layers=(atom.layer, atom.layers))
+                        for b in mine]
+            emitted.extend(mine)
+            pieces.append(PieceLayout(
+                (atom.mip, atom.mips) if atom else (0, 1),
+                (atom.layer, atom.layers) if atom else (0, 1), entry, final_layout))
+        ext = state.extents.get(name)
+        out.extend(_merged(emitted, ext.mips if ext else 1, ext.layers if ext else 1))
+        first = pieces[0] if pieces else PieceLayout((0, 1), (0, 1), (None, None), None)
+        # what a whole-image read after the frame (readback) finds in mip 0
+        top = {p.final_layout for p in pieces if p.mips[0] == 0}
         resources[name] = replace(
-            res, final_layout=final_layout, sharing="concurrent" if concurrent else "exclusive",
-            entry_layouts=entry,
-            final_queue=current[-1].queue if current else None,
+            res, final_layout=top.pop() if len(top) == 1 else None,
+            sharing="concurrent" if concurrent else "exclusive",
+            entry_layouts=first.entry_layouts, final_queue=final_queue,
+            pieces=tuple(pieces) if len(atoms) > 1 else (),
         )
     order = {name: i for i, level in enumerate(state.levels) for name in level}
     out.sort(key=lambda b: (b.level if b.level >= 0 else 1 << 30, b.kind == "release",
-                            order.get(b.before or "", 0), b.resource, b.history))
+                            order.get(b.before or "", 0), b.resource, b.history,
+                            b.layers or (0, 0), b.mips or (0, 0)))
     return state.with_(barriers=tuple(out), resources=resources)
+
+
+def _merged(barriers: list[Barrier], mips: int, layers: int) -> list[Barrier]:
+    """Barriers that differ only in their pieces, as one barrier per merged range; a range
+    that spans every mip (or layer) of the image is left as None (all of them)."""
+    groups: dict[Barrier, list[Subrange]] = {}
+    for b in barriers:
+        if b.mips is None or b.layers is None:
+            groups.setdefault(b, [])
+            continue
+        key = replace(b, mips=None, layers=None)
+        groups.setdefault(key, []).append(Subrange(*b.mips, *b.layers))
+    out = []
+    for key, ranges in groups.items():
+        if not ranges:
+            out.append(key)
+            continue
+        for r in merge(ranges):
+            out.append(replace(
+                key, mips=None if r.mips == mips else (r.mip, r.mips),
+                layers=None if r.layers == layers else (r.layer, r.layers)))
+    return out
 
 
 def _walk(

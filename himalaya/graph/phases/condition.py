@@ -8,6 +8,7 @@ the scene has no alpha-masked materials").
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import Any
 
 from himalaya.graph.errors import GraphErrors
 from himalaya.graph.expr import evaluate
@@ -60,18 +61,23 @@ def condition(state: GraphState) -> GraphState:
                     nodes[i] = replace(n, uses=tuple(kept))
 
     errors = []
-    creators = {}
+    # resource -> (pass, subresources) of each creator; creators of distinct mips or
+    # layers of one image (the levels of a chain) do not clash
+    creators: dict[str, list[tuple[str, Any]]] = {}
     for n in nodes:
         if n.name in culled:
             continue
         for u in n.uses:
             if u.creates:
-                if u.resource in creators:
-                    errors.append(state.doc.error(
-                        u.loc, f"resource '{u.resource}' is written from scratch by both "
-                        f"'{creators[u.resource]}' and '{n.name}'; the second must load it "
-                        "(update) or write another resource, or use when: to keep one"))
-                creators[u.resource] = n.name
+                for other, sub in creators.get(u.resource, []):
+                    if sub is None or u.sub is None or sub.overlaps(u.sub):
+                        where = f" ({u.sub.describe()})" if u.sub is not None else ""
+                        errors.append(state.doc.error(
+                            u.loc, f"resource '{u.resource}'{where} is written from scratch "
+                            f"by both '{other}' and '{n.name}'; the second must load it "
+                            "(update) or write another resource, or use when: to keep one"))
+                        break
+                creators.setdefault(u.resource, []).append((n.name, u.sub))
     if errors:
         raise GraphErrors(errors)
     return state.with_(nodes=tuple(nodes), culled=culled)

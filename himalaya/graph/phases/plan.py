@@ -19,9 +19,16 @@ def plan(state: GraphState) -> Plan:
             for slot in n.slots:
                 u = wired.get(slot.name)
                 kind = slot.descriptor_kind
+                mips = layers = None
+                if u is not None and u.sub is not None:
+                    ext = state.extents[u.resource]
+                    if u.sub.mips != ext.mips:
+                        mips = (u.sub.mip, u.sub.mips)
+                    if u.sub.layers != ext.layers:
+                        layers = (u.sub.layer, u.sub.layers)
                 slots.append(PlannedSlot(
                     slot.name, u.resource if u else None, slot.usage.value,
-                    bool(u and u.history), kind, binding if kind else None))
+                    bool(u and u.history), kind, binding if kind else None, mips, layers))
                 if kind:
                     binding += 1
             passes.append(PlannedPass(

@@ -2,7 +2,8 @@
 
 - imported: owned outside the graph (the swapchain image when presenting);
 - temporal: some pass reads its ``.history``: two images, swapped every frame;
-- managed: sized relative to the viewport, so recreated on resize;
+- managed: sized relative to the viewport (directly or through the image its size is a
+  fraction of), so recreated on resize;
 - transient: a fixed size, alive for the frame (aliasing them is a later step).
 """
 
@@ -28,6 +29,7 @@ def resources(state: GraphState) -> GraphState:
         readers = tuple(dict.fromkeys(n.name for n, u in uses if not u.writes))
         if decl.image is not None:
             img = decl.image
+            ext = state.extents[name]
             # any image can be read back (outputs, debug views, tests) or blitted
             flags = {IMAGE_USAGE_FLAGS[u.slot.usage] for _, u in uses} | {"TRANSFER_SRC"}
             if temporal:
@@ -36,14 +38,14 @@ def resources(state: GraphState) -> GraphState:
                 kind = "imported"
             elif temporal:
                 kind = "temporal"
-            elif img.size.is_relative:
+            elif ext.viewport_relative:
                 kind = "managed"
             else:
                 kind = "transient"
-            w, h = img.size.resolve(state.options.viewport)
             out[name] = Resource(
-                name, "image", kind, img.format, img.size.describe(), w, h, img.samples,
-                img.layers, img.mips, 0, tuple(sorted(flags)), None, writers, readers,
+                name, "image", kind, img.format, img.size.describe(), ext.width, ext.height,
+                img.samples, ext.layers, ext.mips, 0, tuple(sorted(flags)), None, writers,
+                readers, cube=img.cube,
             )
         else:
             buf = decl.buffer

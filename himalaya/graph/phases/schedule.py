@@ -1,12 +1,15 @@
 """Phase 4: schedule. A DAG of dependencies; its topological levels are the concurrency.
 
-A resource name is one value per frame: the pass that creates it runs first, passes that
-update it (a slot that loads and writes) follow in file order, and every pass that reads
-it runs after all of them. Readers that need different layouts of one image never share
-a level, since one image cannot be in two layouts at once: they keep the order the data
-gives them, else file order. A read of ``.history`` sees last frame's value and adds no
-edge within the frame, except between readers of that history which need different
-layouts. Passes recorded every frame run after all the others.
+A resource name is followed like a variable of a program: the pass that creates it runs
+first, passes that update it (a slot that loads and writes) follow in file order, and a
+pass that reads it sees the value left by the updates listed before it in the file (and
+runs before the next update). Each subresource piece of an image (see
+``himalaya.graph.subresources``) is followed on its own, so a downsample chain that reads
+mip i and writes mip i+1 of one image orders itself. Readers that need different layouts
+of one image never share a level, since one image cannot be in two layouts at once: they
+keep the order the data gives them, else file order. A read of ``.history`` sees last
+frame's value and adds no edge within the frame, except between readers of that history
+which need different layouts. Passes recorded every frame run after all the others.
 
 Within a level passes keep file order, unless ``random_order_seed`` asks for a random
 one: nothing in a level depends on another pass of it, so any order must give the same
@@ -47,26 +50,23 @@ def build_dag(state: GraphState) -> nx.DiGraph:
             dag.add_edge(a, b, why=[(kind, resource)])
 
     # a history is an image of its own this frame: only its readers' layouts order them
-    per_resource: dict[str, list[tuple[Node, Use]]] = {}
+    per_resource: dict[tuple[str, bool], list[tuple[Node, Use]]] = {}
     for n in active:
         for u in n.uses:
-            key = f"{u.resource}.history" if u.history else u.resource
-            per_resource.setdefault(key, []).append((n, u))
+            per_resource.setdefault((u.resource, u.history), []).append((n, u))
     layout_pairs: list[tuple[str, str, str]] = []
-    for resource, pairs in per_resource.items():
-        writers = [(n, u) for n, u in pairs if u.writes]
-        writers.sort(key=lambda p: (not p[1].creates, p[0].index))
-        for (a, _), (b, _) in itertools.pairwise(writers):
-            edge(a.name, b.name, "write-after-write", resource)
-        readers = [(n, u) for n, u in pairs if not u.writes]
-        if writers:
-            last = writers[-1][0].name
-            for r, _ in readers:
-                edge(last, r.name, "read-after-write", resource)
-        readers.sort(key=lambda p: p[0].index)
-        for (a, ua), (b, ub) in itertools.combinations(readers, 2):
-            if use_layout(state, a, ua) != use_layout(state, b, ub):
-                layout_pairs.append((a.name, b.name, resource))
+    for (name, history), all_pairs in per_resource.items():
+        resource = f"{name}.history" if history else name
+        atoms = state.atoms(name)
+        for atom in atoms:
+            pairs = all_pairs if len(atoms) == 1 else [
+                (n, u) for n, u in all_pairs if u.sub is None or u.sub.overlaps(atom)]
+            _order_atom(pairs, resource, edge)
+            readers = [(n, u) for n, u in pairs if not u.writes]
+            readers.sort(key=lambda p: p[0].index)
+            for (a, ua), (b, ub) in itertools.combinations(readers, 2):
+                if use_layout(state, a, ua) != use_layout(state, b, ub):
+                    layout_pairs.append((a.name, b.name, resource))
     # Readers in different layouts must not share a level: the data order decides which
     # goes first where it already relates them, file order where it does not.
     for a, b, resource in layout_pairs:
@@ -80,6 +80,25 @@ def build_dag(state: GraphState) -> nx.DiGraph:
             if n.name not in dynamic and not nx.has_path(dag, d, n.name):
                 edge(n.name, d, "runs after every replayed pass", "")
     return dag
+
+
+def _order_atom(pairs: list[tuple[Node, Use]], resource: str, edge) -> None:
+    """Creators first, then updates in file order; each reader after the last of those
+    listed before it (creators always), and before the update that follows."""
+    writers = [(n, u) for n, u in pairs if u.writes]
+    writers.sort(key=lambda p: (not p[1].creates, p[0].index))
+    for (a, _), (b, _) in itertools.pairwise(writers):
+        edge(a.name, b.name, "write-after-write", resource)
+    if not writers:
+        return
+    creators = sum(1 for _, u in writers if u.creates) or 1
+    for r, _ in ((n, u) for n, u in pairs if not u.writes):
+        k = creators - 1
+        while k + 1 < len(writers) and writers[k + 1][0].index < r.index:
+            k += 1
+        edge(writers[k][0].name, r.name, "read-after-write", resource)
+        if k + 1 < len(writers):
+            edge(r.name, writers[k + 1][0].name, "write-after-read", resource)
 
 
 def schedule(state: GraphState) -> GraphState:

@@ -10,9 +10,10 @@ from pydantic import ValidationError
 from himalaya.graph.errors import GraphError, GraphErrors
 from himalaya.graph.expr import ExpressionError, parse_when
 from himalaya.graph.registry import REGISTRY, PassRegistry
-from himalaya.graph.schema import PipelineDoc, ResourceSpec, split_history
-from himalaya.graph.slots import ImageDesc, Size, Usage
-from himalaya.graph.state import CompileOptions, GraphState, Node, ResourceDecl, Use
+from himalaya.graph.schema import PipelineDoc, RelativeSize, ResourceSpec, split_wiring
+from himalaya.graph.slots import FULL_MIPS, ImageDesc, Size, Usage, mip_count
+from himalaya.graph.state import CompileOptions, Extent, GraphState, Node, ResourceDecl, Use
+from himalaya.graph.subresources import Selection, resolve
 from himalaya.rhi.formats import FORMATS, UnknownFormatError, format_info
 
 
@@ -66,8 +67,13 @@ def validate(
                         loc, f"pass type '{p.type}' has no slot '{slot_name}'."
                         + _suggest(slot_name, list(slots))))
                     continue
-                resource, history = split_history(wired)
+                try:
+                    resource, history, selection = split_wiring(wired)
+                except ValueError as exc:
+                    errors.append(doc.error(loc, str(exc)))
+                    continue
                 history = history or slot.history
+                selection = selection.within(Selection(slot.mips, slot.layers))
                 if section == "reads" and slot.writes:
                     errors.append(doc.error(
                         loc,
@@ -81,7 +87,7 @@ def validate(
                 if section == "writes" and history:
                     errors.append(doc.error(loc, "a history (previous frame) cannot be written"))
                     continue
-                uses.append(Use(name, slot, resource, history, loc))
+                uses.append(Use(name, slot, resource, history, loc, selection))
         wired = set(p.reads) | set(p.writes)
         for slot in slots.values():
             if slot.name not in wired and not slot.optional:
@@ -89,7 +95,6 @@ def validate(
                 errors.append(doc.error(
                     base, f"required {direction} slot '{slot.name}' ({slot.usage.value}) of "
                     f"pass '{name}' (type {p.type}) is not wired"))
-        _check_same_resource_twice(doc, name, uses, errors)
         when = None
         if p.when is not None:
             try:
@@ -103,33 +108,137 @@ def validate(
     if errors:
         raise GraphErrors(errors)
     decls = _declare_resources(doc, nodes, errors)
+    extents = _extents(doc, decls, options.viewport, errors)
+    nodes = [_with_subranges(doc, n, decls, extents, errors) for n in nodes]
+    for n in nodes:
+        _check_same_resource_twice(doc, n.name, n.uses, errors)
     _check_resolves(doc, nodes, decls, errors)
     for i, out in enumerate(spec.outputs):
         if out not in decls:
             errors.append(doc.error(("outputs", i), f"output '{out}' is not written by any pass"))
     if errors:
         raise GraphErrors(errors)
-    return GraphState(doc, options, settings, nodes=tuple(nodes), decls=decls)
+    return GraphState(doc, options, settings, nodes=tuple(nodes), decls=decls, extents=extents)
 
 
 def _check_same_resource_twice(
-    doc: PipelineDoc, name: str, uses: list[Use], errors: list[GraphError]
+    doc: PipelineDoc, name: str, uses: tuple[Use, ...], errors: list[GraphError]
 ) -> None:
-    seen: dict[tuple[str, bool], Use] = {}
-    for u in uses:
-        key = (u.resource, u.history)
-        other = seen.get(key)
-        if other is not None and (u.writes or other.writes):
+    """Two slots of one pass may share an image only where at most one of them writes or
+    their subresources do not overlap (a downsample reads mip i and writes mip i+1)."""
+    for i, u in enumerate(uses):
+        for other in uses[:i]:
+            if other.resource != u.resource or other.history != u.history:
+                continue
+            if not (u.writes or other.writes):
+                continue
+            if u.sub is not None and other.sub is not None and not u.sub.overlaps(other.sub):
+                continue
+            where = f" ({u.sub.describe()})" if u.sub is not None else ""
             errors.append(doc.error(
-                u.loc, f"pass '{name}' both reads and writes '{u.resource}' through slots "
-                f"'{other.slot.name}' and '{u.slot.name}'; write a new resource instead"))
-        seen[key] = u
+                u.loc, f"pass '{name}' both reads and writes '{u.resource}'{where} through "
+                f"slots '{other.slot.name}' and '{u.slot.name}'; write a new resource, "
+                "another subresource, or use one read-write slot"))
+            break
+
+
+def _extents(
+    doc: PipelineDoc, decls: dict[str, ResourceDecl], viewport: tuple[int, int],
+    errors: list[GraphError],
+) -> dict[str, Extent]:
+    """Every image's size, mips and layers at ``viewport``, following sizes relative to
+    other images (``{of: hdr}``) in dependency order."""
+    out: dict[str, Extent] = {}
+    visiting: list[str] = []
+
+    def loc(name: str) -> tuple[str | int, ...]:
+        spec = doc.spec.resources.get(name)
+        if spec is not None and spec.size is not None:
+            return ("resources", name, "size")
+        return ("resources", name) if spec is not None else ("passes", decls[name].creator)
+
+    def extent(name: str) -> Extent | None:
+        if name in out:
+            return out[name]
+        img = decls[name].image
+        assert img is not None
+        base: tuple[int, int] | None = None
+        follows = img.size.is_relative
+        if img.size.of is not None:
+            of = img.size.of
+            if of in visiting:
+                chain = " -> ".join([*visiting[visiting.index(of):], of])
+                errors.append(doc.error(loc(name), f"image sizes refer to each other: {chain}"))
+                return None
+            ref = decls.get(of)
+            if ref is None or ref.image is None:
+                what = "a buffer" if ref is not None else "not a resource of this pipeline"
+                errors.append(doc.error(
+                    loc(name), f"the size of '{name}' is relative to '{of}', which is {what}"))
+                return None
+            visiting.append(name)
+            base_extent = extent(of)
+            visiting.pop()
+            if base_extent is None:
+                return None
+            base = (base_extent.width, base_extent.height)
+            follows = base_extent.viewport_relative
+        w, h = img.size.resolve(viewport, base)
+        mips = mip_count(img.mips, w, h)
+        if mips > max(w, h).bit_length():
+            errors.append(doc.error(loc(name), f"'{name}' asks for {mips} mips but is {w}x{h}, "
+                                    f"which has {max(w, h).bit_length()}"))
+            return None
+        if img.cube and (img.layers % 6 or (w, h) != (w, w)):
+            errors.append(doc.error(loc(name), f"cube image '{name}' needs square faces and "
+                                    f"a multiple of 6 layers, not {w}x{h} with {img.layers}"))
+            return None
+        out[name] = Extent(w, h, mips, img.layers, follows)
+        return out[name]
+
+    for name, decl in decls.items():
+        if decl.image is not None:
+            extent(name)
+    return out
+
+
+def _with_subranges(
+    doc: PipelineDoc, node: Node, decls: dict[str, ResourceDecl], extents: dict[str, Extent],
+    errors: list[GraphError],
+) -> Node:
+    uses = []
+    for u in node.uses:
+        ext = extents.get(u.resource)
+        if ext is None:
+            decl = decls.get(u.resource)
+            if decl is not None and decl.type == "buffer" and not u.selection.whole:
+                errors.append(doc.error(
+                    u.loc, f"'{u.resource}' is a buffer: it has no mips or layers to select"))
+            uses.append(u)
+            continue
+        if u.selection.whole:
+            sub = ext.whole  # the shared object: State.atoms knows it at a glance
+        else:
+            try:
+                sub = resolve(u.selection, ext.mips, ext.layers)
+            except ValueError as exc:
+                errors.append(doc.error(u.loc, f"'{u.resource}': {exc}"))
+                uses.append(u)
+                continue
+            if sub == ext.whole:
+                sub = ext.whole
+        # the constructor, not dataclasses.replace: this runs for every use of every compile
+        uses.append(Use(u.pass_name, u.slot, u.resource, u.history, u.loc, u.selection, sub))
+    return Node(node.name, node.type_name, node.cls, node.params, tuple(uses), node.slots,
+                node.index, node.when, node.queue_pref)
 
 
 def _apply_overrides(desc: ImageDesc, o: ResourceSpec) -> ImageDesc:
     size = desc.size
     if o.size is not None:
-        if o.size == "viewport":
+        if isinstance(o.size, RelativeSize):
+            size = Size.of_resource(o.size.of, o.size.scale)
+        elif o.size == "viewport":
             size = Size.relative(1.0)
         elif o.size == "half":
             size = Size.relative(0.5)
@@ -145,7 +254,8 @@ def _apply_overrides(desc: ImageDesc, o: ResourceSpec) -> ImageDesc:
         size=size,
         samples=o.samples or desc.samples,
         layers=o.layers or desc.layers,
-        mips=o.mips or desc.mips,
+        mips=FULL_MIPS if o.mips == "full" else o.mips or desc.mips,
+        cube=desc.cube if o.cube is None else o.cube,
     )
 
 
