@@ -24,7 +24,8 @@ _FIELDS: list[tuple[str, object, int]] = [
     ("camera_position", ("<f4", 4), 320),
     ("viewport", ("<u4", 2), 336),
     ("frame", "<u4", 344),
-    ("history_frames", "<u4", 348),
+    # frames accumulated since the last accumulation reset (camera move, parameter change)
+    ("accumulated_frames", "<u4", 348),
     ("time", "<f4", 352),
     ("delta_time", "<f4", 356),
     ("camera_near", "<f4", 360),
@@ -49,15 +50,38 @@ _FIELDS: list[tuple[str, object, int]] = [
     # linear scale from scene radiance to the display's [0, 1]: 1 / (1.2 * 2^EV100)
     ("exposure", "<f4", 736),
     ("sun_light", "<u4", 740),  # index + 1 of the sun in the light buffer; 0: no sun
-    ("pad", ("<u4", 2), 744),
+    # frames of valid history behind this one: 0 after a build, a resize or invalidation
+    ("history_valid_frames", "<u4", 744),
+    ("pad", "<u4", 748),
+    ("prev_view_proj", ("<f4", (4, 4)), 752),  # last frame's view_proj, for reprojection
+    # xy: this frame's sub-pixel offset in pixels (Halton 2, 3 in [-0.5, 0.5)), zw: the
+    # same in NDC; zero unless the pipeline's settings ask for jitter
+    ("jitter", ("<f4", 4), 816),
 ]
 
-GLOBAL_UBO = struct_dtype(_FIELDS, 752)
+GLOBAL_UBO = struct_dtype(_FIELDS, 832)
+JITTER_PERIOD = 16  # frames before the Halton sequence repeats
+
+
+def halton(index: int, base: int) -> float:
+    """The radical inverse of ``index`` in ``base`` (index >= 1), in (0, 1)."""
+    f, r = 1.0, 0.0
+    while index > 0:
+        f /= base
+        r += f * (index % base)
+        index //= base
+    return r
+
+
+def jitter_offset(frame: int) -> tuple[float, float]:
+    """Frame ``frame``'s sub-pixel offset in pixels: Halton (2, 3), centred on 0."""
+    i = frame % JITTER_PERIOD + 1
+    return (halton(i, 2) - 0.5, halton(i, 3) - 0.5)
 
 
 def default_frame_data() -> np.ndarray:
     data = np.zeros((), GLOBAL_UBO)
-    for m in ("view", "proj", "view_proj", "inv_view", "inv_proj"):
+    for m in ("view", "proj", "view_proj", "inv_view", "inv_proj", "prev_view_proj"):
         data[m] = np.eye(4, dtype=np.float32)
     data["env_intensity"] = 1.0
     data["exposure"] = 1.0

@@ -13,8 +13,9 @@ layout(set = 0, binding = 0, std140) uniform GlobalUBO {
     vec4 camera_position;
     uvec2 viewport;
     uint frame;
-    // Frames of valid history behind this one; 0 on the first frame after a reset/resize.
-    uint history_frames;
+    // Frames accumulated since the last accumulation reset (the camera moved, a parameter
+    // changed): what accumulating passes (the path tracer) average over.
+    uint accumulated_frames;
     float time;
     float delta_time;
     float camera_near;
@@ -35,8 +36,14 @@ layout(set = 0, binding = 0, std140) uniform GlobalUBO {
     uint flags;
     float exposure;  // scene radiance to display: 1 / (1.2 * 2^EV100)
     uint sun_light;  // index + 1 of the sun in the light buffer (lit with shadows); 0: none
+    // Frames of valid history behind this one: 0 after a build, a resize or an explicit
+    // invalidation, but not when the camera moves (temporal filters reproject).
+    uint history_valid_frames;
     uint pad0;
-    uint pad1;
+    mat4 prev_view_proj;  // the previous frame's view_proj
+    // xy: the sub-pixel offset of this frame in pixels (Halton 2, 3, in [-0.5, 0.5)),
+    // zw: the same in NDC; zero unless the pipeline's settings ask for jitter
+    vec4 jitter;
 } g_frame;
 
 #endif

@@ -1,6 +1,8 @@
 #version 460
-// Exponential moving average over frames: out = mix(history, current, alpha).
-// Without a valid history (first frame, after a resize) the output is the current frame.
+// Exponential moving average over frames: out = mix(history, current, alpha), or with
+// `cumulative` the running mean since the last accumulation reset. Without a valid
+// history (first frame, after a resize) the output is the current frame. It does not
+// reproject: a moving camera smears it (the example renders a fixed pattern).
 #include "frame.glsl"
 
 layout(local_size_x = 8, local_size_y = 8) in;
@@ -18,9 +20,10 @@ void main() {
     ivec2 size = imageSize(u_out);
     if (any(greaterThanEqual(p, size))) return;
     vec4 current = texelFetch(u_current, p, 0);
-    float alpha = pc.cumulative != 0u ? 1.0 / float(g_frame.history_frames + 1u) : pc.alpha;
+    uint n = pc.cumulative != 0u ? g_frame.accumulated_frames : g_frame.history_valid_frames;
+    float alpha = pc.cumulative != 0u ? 1.0 / float(n + 1u) : pc.alpha;
     vec4 result = current;
-    if (g_frame.history_frames > 0u) {
+    if (n > 0u) {
         result = mix(texelFetch(u_history, p, 0), current, alpha);
     }
     imageStore(u_out, p, result);

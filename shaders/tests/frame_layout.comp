@@ -17,7 +17,7 @@ void main() {
     o.v[k++] = float(g_frame.viewport.x);
     o.v[k++] = float(g_frame.viewport.y);
     o.v[k++] = float(g_frame.frame);
-    o.v[k++] = float(g_frame.history_frames);
+    o.v[k++] = float(g_frame.accumulated_frames);
     o.v[k++] = g_frame.time;
     o.v[k++] = g_frame.delta_time;
     o.v[k++] = g_frame.camera_near;
@@ -38,6 +38,8 @@ void main() {
     o.v[k++] = float(g_frame.flags);
     o.v[k++] = g_frame.exposure;
     o.v[k++] = float(g_frame.sun_light);
+    o.v[k++] = float(g_frame.history_valid_frames);
     o.v[k++] = float(g_frame.pad0);
-    o.v[k++] = float(g_frame.pad1);
+    for (int c = 0; c < 4; ++c) for (int r = 0; r < 4; ++r) o.v[k++] = g_frame.prev_view_proj[c][r];
+    for (int i = 0; i < 4; ++i) o.v[k++] = g_frame.jitter[i];
 }

@@ -94,18 +94,20 @@ def test_temporal_history_is_a_running_mean(vk_ctx):
     np.testing.assert_allclose(accum, expected, atol=3e-3)
 
 
-def test_history_epochs_are_unique_across_executors(vk_ctx):
+def test_accumulation_epochs_are_unique_across_executors(vk_ctx):
     """What the viewer tells accumulations apart by: a new executor (which may reuse a
     destroyed one's id) never repeats an epoch."""
     seen = set()
     for _ in range(2):
         with executor(vk_ctx, "temporal", size=(32, 24)) as ex:
-            seen.add(ex.history_epoch)
-            ex.reset_history()
-            seen.add(ex.history_epoch)
+            seen.add(ex.accumulation_epoch)
+            ex.reset_accumulation()
+            seen.add(ex.accumulation_epoch)
+            ex.invalidate_history()
+            seen.add(ex.accumulation_epoch)
             ex.resize((16, 16))
-            seen.add(ex.history_epoch)
-    assert len(seen) == 6
+            seen.add(ex.accumulation_epoch)
+    assert len(seen) == 8
 
 
 def test_resize_recreates_managed_images_and_resets_history(vk_ctx):

@@ -98,7 +98,7 @@ def test_a_denoised_image_is_shown_only_for_its_accumulation(renderer):
         m.denoise_now()
         m.wait()
         assert m.denoised_texture() is not None and m.denoised_samples == 2
-        renderer.executor.reset_history()  # what a camera move does
+        renderer.executor.reset_accumulation()  # what a camera move does
         renderer.executor.render_frame()
         assert m.denoised_texture() is None
         # a rebuild restarts the frame count from 0: still another accumulation

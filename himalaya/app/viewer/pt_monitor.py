@@ -75,7 +75,7 @@ class PathTracingMonitor:
         """Samples per pixel in the accumulation (it stops at the pass's target_samples)."""
         if not self.active:
             return 0
-        target, n = self.target, int(self.renderer.executor.history_frames)
+        target, n = self.target, int(self.renderer.executor.accumulated_frames)
         return min(n, target) if target else n
 
     @property
@@ -100,7 +100,7 @@ class PathTracingMonitor:
         return self.renderer.executor.params_of(pt.name).get(name, default)
 
     def current(self) -> Accumulation:
-        return Accumulation(self.renderer.executor.history_epoch, self.samples)
+        return Accumulation(self.renderer.executor.accumulation_epoch, self.samples)
 
     def denoised_texture(self) -> int | None:
         """The bindless index of the denoised image of the current accumulation, or None

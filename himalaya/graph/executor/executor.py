@@ -41,7 +41,7 @@ from himalaya.graph.executor.present import (
 from himalaya.graph.executor.readback import FrameReadback, read_after_frame, read_now
 from himalaya.graph.executor.submit import FrameSubmitter
 from himalaya.graph.executor.timings import FrameTimings
-from himalaya.graph.frame_data import GLOBAL_UBO, default_frame_data, write_camera
+from himalaya.graph.frame_data import GLOBAL_UBO, default_frame_data, jitter_offset, write_camera
 from himalaya.graph.pass_api import Pass
 from himalaya.graph.plan import Plan
 from himalaya.graph.recording import FrameUpdate
@@ -89,11 +89,15 @@ class Executor:
         self.scene = scene
         self.camera = camera
         self._written_camera: Any = None
-        self._history_base = 0  # frame since which histories accumulate
-        # names one accumulation: a new value at every history restart (reset, rebuild),
-        # unique in the process, so no two executors ever share one
-        self.history_epoch = 0
-        self.frame = 0  # frames since the last rebuild: the history is valid when > 0
+        # frames since which histories hold valid contents (0: since the build) and since
+        # which accumulating passes accumulate (a camera move restarts only the latter)
+        self._valid_base = 0
+        self._accumulation_base = 0
+        # names one accumulation: a new value at every restart (reset, rebuild), unique in
+        # the process, so no two executors ever share one
+        self.accumulation_epoch = 0
+        self._last_view_proj: np.ndarray | None = None
+        self.frame = 0  # frames since the last rebuild
         self.total_frames = 0
         self.rebuilds = 0
         self.frame_data = default_frame_data()
@@ -157,10 +161,16 @@ class Executor:
         fd["delta_time"] = now - float(fd["time"])
         fd["time"] = now
         fd["frame"] = self.total_frames
-        fd["history_frames"] = self.frame - self._history_base
+        fd["accumulated_frames"] = self.accumulated_frames
+        fd["history_valid_frames"] = self.history_valid_frames
         if self.camera is not None and self.camera is not self._written_camera:
             write_camera(fd, self.camera)
             self._written_camera = self.camera
+        # where last frame's camera saw each point: what temporal passes reproject with
+        valid = self._last_view_proj is not None and self.history_valid_frames > 0
+        fd["prev_view_proj"] = self._last_view_proj if valid else fd["view_proj"]
+        self._last_view_proj = fd["view_proj"].copy()
+        fd["jitter"] = self._jitter()
         update = FrameUpdate(fd, self.camera, self.scene, self._plan.viewport)
         for instance in self._passes.values():
             instance.frame_update(update)
@@ -214,16 +224,30 @@ class Executor:
         return dict(self._timings.last_ms)
 
     def set_view(self, camera: Any) -> None:
-        """The camera for the next frames (a himalaya.scene.camera.View); a new camera
-        invalidates every history (accumulation restarts)."""
+        """The camera for the next frames (a himalaya.scene.camera.View). A new camera
+        restarts accumulation; histories stay valid, and temporal passes reproject them
+        with the previous view-projection."""
         if camera is not self.camera:
-            self.reset_history()
+            self.reset_accumulation()
         self.camera = camera
 
     @property
-    def history_frames(self) -> int:
-        """Frames rendered since histories (path-tracing accumulation) last restarted."""
-        return self.frame - self._history_base
+    def accumulated_frames(self) -> int:
+        """Frames rendered since accumulation (path tracing) last restarted."""
+        return self.frame - max(self._accumulation_base, self._valid_base)
+
+    @property
+    def history_valid_frames(self) -> int:
+        """Frames of valid history behind the next frame: 0 after a build, a resize or
+        ``invalidate_history``."""
+        return self.frame - self._valid_base
+
+    def _jitter(self) -> tuple[float, float, float, float]:
+        if not self._state.settings.get("jitter", False):
+            return (0.0, 0.0, 0.0, 0.0)
+        x, y = jitter_offset(self.total_frames)
+        w, h = self._plan.viewport
+        return (x, y, 2.0 * x / w, 2.0 * y / h)
 
     def activate(self) -> None:
         """Take the shared per-frame descriptor sets back (another executor, e.g. a
@@ -242,13 +266,20 @@ class Executor:
         e.g. after a shader reload)."""
         self.wait_idle()
         self._record()
-        self.reset_history()
+        self.reset_accumulation()
 
-    def reset_history(self) -> None:
-        """From the next frame on, history reads see no valid history (history_frames 0).
-        The images keep their roles: only the count restarts."""
-        self._history_base = self.frame
-        self.history_epoch = next(_HISTORY_EPOCHS)
+    def reset_accumulation(self) -> None:
+        """From the next frame on, accumulating passes start over (accumulated_frames 0):
+        what a camera move or a parameter change asks. Histories stay valid."""
+        self._accumulation_base = self.frame
+        self.accumulation_epoch = next(_HISTORY_EPOCHS)
+
+    def invalidate_history(self) -> None:
+        """From the next frame on, no history is valid (history_valid_frames 0), as after
+        a build: for a cut to another shot, where reprojection makes no sense. The
+        images keep their roles: only the counts restart."""
+        self._valid_base = self.frame
+        self.reset_accumulation()
 
     def wait_idle(self) -> None:
         if self._submitter is not None:
@@ -282,7 +313,7 @@ class Executor:
             planned = self._plan.pass_(pass_name)
             self._setup(instance, planned, {s.name: s for s in node.slots})
             self._record()
-            self.reset_history()
+            self.reset_accumulation()
 
     def readback(self, resource: str | None = None, mip: int = 0, layer: int = 0) -> np.ndarray:
         """The resource as the last rendered frame left it (the first output by default);
@@ -380,8 +411,9 @@ class Executor:
         self._submitter = FrameSubmitter(ctx, plan, FRAMES_IN_FLIGHT)
         self._record()
         self.frame = 0
-        self._history_base = 0
-        self.history_epoch = next(_HISTORY_EPOCHS)
+        self._valid_base = self._accumulation_base = 0
+        self._last_view_proj = None
+        self.accumulation_epoch = next(_HISTORY_EPOCHS)
         self.rebuilds += 1
         log.info("built plan %s: %d passes, %d barriers, %d resources", plan.pipeline,
                  len(plan.passes), len(plan.barriers), len(plan.resources))
