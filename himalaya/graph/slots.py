@@ -197,6 +197,9 @@ class Slot:
     ``resolve_of`` names the multisampled attachment slot that a RESOLVE slot resolves.
     ``mips``/``layers`` restrict the slot to a subresource range (base, count; count None:
     to the last), within whatever range the pipeline file wires it to.
+    ``internal`` makes it the pass's own scratch (Falcor's ``addInternal``): the graph
+    creates, sizes and synchronizes it as resource ``PASS:SLOT``, the pipeline file never
+    names it, and its contents do not outlive the pass (each frame starts it afresh).
     """
 
     name: str
@@ -214,6 +217,7 @@ class Slot:
     stages: tuple[str, ...] | None = None
     mips: tuple[int, int | None] | None = None
     layers: tuple[int, int | None] | None = None
+    internal: bool = False
 
     # cached: the compiler asks these for every use in every phase
     @cached_property
@@ -275,6 +279,13 @@ def depth_read(name: str, **kw: object) -> Slot:
 
 def resolve(name: str, of: str, image: ImageDesc | None = None, **kw: object) -> Slot:
     return Slot(name, Usage.RESOLVE, image=image, resolve_of=of, **kw)  # type: ignore[arg-type]
+
+
+def internal(name: str, usage: Usage, image: ImageDesc | None = None,
+             buffer: BufferDesc | None = None, **kw: object) -> Slot:
+    """A scratch image or buffer of the pass alone (see ``Slot.internal``)."""
+    return Slot(name, usage, image=image, buffer=buffer, internal=True,  # type: ignore[arg-type]
+                **kw)
 
 
 def buffer_read(name: str, usage: Usage = Usage.STORAGE_BUFFER_READ, **kw: object) -> Slot:

@@ -60,8 +60,9 @@ class Use:
 
     @cached_property
     def creates(self) -> bool:
-        """Writes without reading the old contents: starts the resource's value."""
-        return self.writes and not self.slot.reads
+        """Writes without reading the old contents: starts the resource's value. A pass's
+        internal scratch starts afresh every time, whatever its usage."""
+        return self.writes and (self.slot.internal or not self.slot.reads)
 
 
 @dataclass(frozen=True)

@@ -167,3 +167,13 @@ _ui.records_every_frame = True
 @fake("upmix")
 def _upmix(p, s):
     return [sampled("src"), storage_read_write("dst")]
+
+
+@fake("scratchy")
+def _scratchy(p, s):
+    from himalaya.graph.slots import internal
+
+    return [sampled("src"),
+            internal("tmp", Usage.STORAGE_READ_WRITE, ImageDesc("rgba16f", Size.relative(0.5))),
+            internal("counts", Usage.STORAGE_BUFFER_READ_WRITE, buffer=BufferDesc(size=256)),
+            storage_write("out", ImageDesc("rgba16f"))]

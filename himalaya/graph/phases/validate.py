@@ -65,7 +65,12 @@ def validate(
                 if slot is None:
                     errors.append(doc.error(
                         loc, f"pass type '{p.type}' has no slot '{slot_name}'."
-                        + _suggest(slot_name, list(slots))))
+                        + _suggest(slot_name, [s for s in slots if not slots[s].internal])))
+                    continue
+                if slot.internal:
+                    errors.append(doc.error(
+                        loc, f"slot '{slot_name}' is internal to pass type '{p.type}' (its "
+                        "own scratch): the graph creates it; leave it out of the file"))
                     continue
                 try:
                     resource, history, selection = split_wiring(wired)
@@ -88,9 +93,17 @@ def validate(
                     errors.append(doc.error(loc, "a history (previous frame) cannot be written"))
                     continue
                 uses.append(Use(name, slot, resource, history, loc, selection))
+        for slot in slots.values():
+            if slot.internal:
+                if not slot.writes or (slot.image is None and slot.buffer is None):
+                    errors.append(doc.error(base, f"internal slot '{slot.name}' of pass type "
+                                            f"'{p.type}' must write and describe its image "
+                                            "or buffer"))
+                    continue
+                uses.append(Use(name, slot, internal_resource(name, slot.name), False, base))
         wired = set(p.reads) | set(p.writes)
         for slot in slots.values():
-            if slot.name not in wired and not slot.optional:
+            if slot.name not in wired and not slot.optional and not slot.internal:
                 direction = "output" if slot.writes else "input"
                 errors.append(doc.error(
                     base, f"required {direction} slot '{slot.name}' ({slot.usage.value}) of "
@@ -119,6 +132,12 @@ def validate(
     if errors:
         raise GraphErrors(errors)
     return GraphState(doc, options, settings, nodes=tuple(nodes), decls=decls, extents=extents)
+
+
+def internal_resource(pass_name: str, slot: str) -> str:
+    """The graph's name of a pass's internal slot: no file can name it (':' is not allowed
+    in resource names there)."""
+    return f"{pass_name}:{slot}"
 
 
 def _check_same_resource_twice(
