@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from himalaya.graph.phases.aliasing import aliasing
 from himalaya.graph.phases.barriers import barriers
 from himalaya.graph.phases.condition import condition
 from himalaya.graph.phases.cull import cull
@@ -18,7 +19,7 @@ from himalaya.graph.registry import REGISTRY, PassRegistry
 from himalaya.graph.schema import PipelineDoc, load_pipeline
 from himalaya.graph.state import CompileOptions, GraphState
 
-PHASES = (condition, cull, schedule, resources, barriers)
+PHASES = (condition, cull, schedule, resources, aliasing, barriers)
 
 
 def compile_state(

@@ -42,9 +42,15 @@ def to_text(plan: Plan) -> str:
                 extra += f" {r.layers} layers"
             if r.mips > 1:
                 extra += f" {r.mips} mips"
+            if r.alias_group is not None:
+                extra += f" (memory shared: group {r.alias_group})"
         else:
             extra = f"buffer {r.bytes} B ({r.size})"
         lines.append(f"  {r.name:<20} {r.kind:<10} {extra}")
+    m = plan.memory
+    lines.append(f"image memory: {m.image_bytes / 2**20:.1f} MiB, "
+                 f"{m.image_bytes_aliased / 2**20:.1f} MiB with aliasing"
+                 + "".join(f"; group {i}: {', '.join(g)}" for i, g in enumerate(m.groups)))
     lines.append("")
     lines.append(f"barriers ({len(plan.barriers)}):")
     lines.extend(f"  L{b.level if b.level >= 0 else 'end'} {b.describe()}" for b in plan.barriers)

@@ -65,6 +65,20 @@ class Resource:
     # where the frame uses its mips/layers apart: each piece's entry layouts (current,
     # history) and final layout; empty when the image is used whole
     pieces: tuple[PieceLayout, ...] = ()
+    # the memory it shares with other images whose lifetimes do not overlap (an index
+    # into Plan.memory.groups), and its (first, last) level in the frame
+    alias_group: int | None = None
+    lifetime: tuple[int, int] | None = None
+
+
+@dataclass(frozen=True)
+class MemoryReport:
+    """Estimated bytes of the plan's images (format x extent; the device adds alignment),
+    without and with aliasing, and the groups of images that share memory."""
+
+    image_bytes: int = 0
+    image_bytes_aliased: int = 0
+    groups: tuple[tuple[str, ...], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -152,6 +166,19 @@ class Plan:
     outputs: tuple[str, ...]
     present: bool
     levels: tuple[tuple[str, ...], ...] = field(default=())
+    memory: MemoryReport = field(default_factory=MemoryReport)
+
+    def overwritten_later(self, name: str) -> str | None:
+        """The image that reuses ``name``'s memory after its last use in the frame (so
+        reading ``name`` back after the frame would read that one), or None."""
+        r = self.resource(name)
+        if r.alias_group is None or r.lifetime is None:
+            return None
+        for other in self.memory.groups[r.alias_group]:
+            o = self.resource(other)
+            if o.lifetime is not None and o.lifetime[0] > r.lifetime[1]:
+                return other
+        return None
 
     def resource(self, name: str) -> Resource:
         for r in self.resources:
@@ -210,6 +237,7 @@ class Plan:
                     "mips": r.mips,
                     "cube": r.cube,
                     "usage": list(r.usage),
+                    "alias_group": r.alias_group,
                 }
                 for r in self.resources
             ],
@@ -233,6 +261,11 @@ class Plan:
                 }
                 for b in self.barriers
             ],
+            "memory": {
+                "image_bytes": self.memory.image_bytes,
+                "image_bytes_aliased": self.memory.image_bytes_aliased,
+                "alias_groups": [list(g) for g in self.memory.groups],
+            },
             "segments": [
                 {
                     "queue": s.queue,

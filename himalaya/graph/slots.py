@@ -6,9 +6,8 @@ Pure data. The compiler turns usages into stages, accesses and layouts
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import StrEnum
-from functools import cached_property
 from typing import Any, Literal
 
 
@@ -218,21 +217,22 @@ class Slot:
     mips: tuple[int, int | None] | None = None
     layers: tuple[int, int | None] | None = None
     internal: bool = False
+    # Whether the slot writes / reads the old contents: derived from the usage once, as
+    # plain attributes, since the compiler asks for every use in every phase.
+    writes: bool = field(init=False, repr=False, compare=False)
+    reads: bool = field(init=False, repr=False, compare=False)
 
-    # cached: the compiler asks these for every use in every phase
-    @cached_property
-    def writes(self) -> bool:
-        if self.usage in (Usage.COLOR_ATTACHMENT, Usage.DEPTH_ATTACHMENT):
-            return True
-        return self.usage in WRITING_USAGES
-
-    @cached_property
-    def reads(self) -> bool:
-        if self.usage in (Usage.COLOR_ATTACHMENT, Usage.DEPTH_ATTACHMENT):
-            return self.load == "load"
-        if self.usage in (Usage.STORAGE_WRITE, Usage.STORAGE_BUFFER_WRITE, Usage.RESOLVE):
-            return False
-        return self.usage is not Usage.TRANSFER_DST
+    def __post_init__(self) -> None:
+        attachment = self.usage in (Usage.COLOR_ATTACHMENT, Usage.DEPTH_ATTACHMENT)
+        writes = attachment or self.usage in WRITING_USAGES
+        if attachment:
+            reads = self.load == "load"
+        elif self.usage in (Usage.STORAGE_WRITE, Usage.STORAGE_BUFFER_WRITE, Usage.RESOLVE):
+            reads = False
+        else:
+            reads = self.usage is not Usage.TRANSFER_DST
+        object.__setattr__(self, "writes", writes)
+        object.__setattr__(self, "reads", reads)
 
     @property
     def resource_type(self) -> Literal["image", "buffer", "any"]:

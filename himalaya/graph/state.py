@@ -22,7 +22,7 @@ if TYPE_CHECKING:
 
     import networkx as nx
 
-    from himalaya.graph.plan import Barrier, Resource, Segment
+    from himalaya.graph.plan import Barrier, MemoryReport, Resource, Segment
 
 
 @dataclass(frozen=True)
@@ -54,15 +54,17 @@ class Use:
     selection: Selection = field(default_factory=Selection)
     sub: Subrange | None = None  # that range in the image; None for buffers
 
-    @cached_property
-    def writes(self) -> bool:
-        return self.slot.writes and not self.history
+    # ``writes``: the slot writes (not a history); ``creates``: it writes without reading
+    # the old contents, starting the resource's value (a pass's internal scratch starts
+    # afresh every time, whatever its usage). Plain attributes: asked for in every phase.
+    writes: bool = field(init=False, repr=False, compare=False)
+    creates: bool = field(init=False, repr=False, compare=False)
 
-    @cached_property
-    def creates(self) -> bool:
-        """Writes without reading the old contents: starts the resource's value. A pass's
-        internal scratch starts afresh every time, whatever its usage."""
-        return self.writes and (self.slot.internal or not self.slot.reads)
+    def __post_init__(self) -> None:
+        writes = self.slot.writes and not self.history
+        object.__setattr__(self, "writes", writes)
+        object.__setattr__(self, "creates",
+                           writes and (self.slot.internal or not self.slot.reads))
 
 
 @dataclass(frozen=True)
@@ -123,6 +125,7 @@ class GraphState:
     resources: Mapping[str, Resource] = field(default_factory=dict)
     barriers: tuple[Barrier, ...] = ()
     segments: tuple[Segment, ...] = ()
+    memory: MemoryReport | None = None
 
     def with_(self, **changes: Any) -> GraphState:
         return replace(self, **changes)

@@ -388,6 +388,25 @@ class Allocator:
         )
         return alloc
 
+    def allocate_aliased(self, images: list[Any]) -> Allocation:
+        """One allocation that every image of ``images`` is bound to, at its start: as
+        large as the largest, aligned for the strictest, of a type all accept. The caller
+        keeps their uses apart in time (render-graph aliasing)."""
+        size, alignment, type_bits = 0, 1, ~0
+        for image in images:
+            self._image_req_info.image = image
+            vk.lib.vkGetImageMemoryRequirements2(self.device, self._image_req_info, self._req2)
+            req = self._req2.memoryRequirements
+            size, alignment = max(size, req.size), max(alignment, req.alignment)
+            type_bits &= req.memoryTypeBits
+        if not type_bits & ((1 << len(self.type_flags)) - 1):
+            raise ValueError("the images accept no memory type in common: they cannot alias")
+        alloc = self.allocate(size, alignment, type_bits, "device", kind="optimal")
+        for image in images:
+            vk.check(vk.lib.vkBindImageMemory(self.device, image, alloc.memory, alloc.offset),
+                     "vkBindImageMemory")
+        return alloc
+
     # -- bookkeeping ---------------------------------------------------------------------
 
     def stats(self) -> MemoryStats:

@@ -228,6 +228,40 @@ class ResourcePool:
         )
 
     def create_image(self, name: str, desc: ImageDesc) -> ImageHandle:
+        handle = self._vk_image(desc)
+        try:
+            allocation = self.memory.allocate_image(handle)
+        except Exception:
+            vk.vkDestroyImage(self.device, handle, None)
+            raise
+        return self._insert_image(name, handle, desc, allocation)
+
+    def create_aliased_images(
+        self, named: list[tuple[str, ImageDesc]]
+    ) -> list[ImageHandle]:
+        """Images that share one piece of memory (their uses must not overlap in time).
+        The first owns the memory: destroy them together."""
+        handles: list[Any] = []
+        try:
+            for _, desc in named:
+                handles.append(self._vk_image(desc))
+            allocation = self.memory.allocate_aliased(handles)
+        except Exception:
+            for h in handles:
+                vk.vkDestroyImage(self.device, h, None)
+            raise
+        return [self._insert_image(name, h, desc, allocation if i == 0 else None)
+                for i, ((name, desc), h) in enumerate(zip(named, handles, strict=True))]
+
+    def _insert_image(
+        self, name: str, handle: Any, desc: ImageDesc, allocation: Allocation | None
+    ) -> ImageHandle:
+        image = Image(self.device, name, handle, desc, allocation)
+        self.debug.set_name(handle, vk.VK_OBJECT_TYPE_IMAGE, name)
+        self.debug.set_name(image.view, vk.VK_OBJECT_TYPE_IMAGE_VIEW, name)
+        return self.images.insert(image, name)
+
+    def _vk_image(self, desc: ImageDesc) -> Any:
         flags = vk.VK_IMAGE_CREATE_CUBE_COMPATIBLE_BIT if desc.cube else 0
         info = vk.VkImageCreateInfo(
             flags=flags,
@@ -242,16 +276,7 @@ class ResourcePool:
             **_sharing(desc.queue_families),
             initialLayout=vk.VK_IMAGE_LAYOUT_UNDEFINED,
         )
-        handle = vk.vkCreateImage(self.device, info, None)
-        try:
-            allocation = self.memory.allocate_image(handle)
-        except Exception:
-            vk.vkDestroyImage(self.device, handle, None)
-            raise
-        image = Image(self.device, name, handle, desc, allocation)
-        self.debug.set_name(handle, vk.VK_OBJECT_TYPE_IMAGE, name)
-        self.debug.set_name(image.view, vk.VK_OBJECT_TYPE_IMAGE_VIEW, name)
-        return self.images.insert(image, name)
+        return vk.vkCreateImage(self.device, info, None)
 
     def import_image(self, name: str, handle: Any, desc: ImageDesc) -> ImageHandle:
         """Register an image someone else owns (a swapchain image): views only are ours."""

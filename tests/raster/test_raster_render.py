@@ -106,7 +106,8 @@ def test_msaa_sample_counts(vk_ctx, msaa):
             renderer(vk_ctx, None, settings={"msaa": msaa})
         pytest.skip(f"{vk_ctx.caps.device_name} renders only "
                     f"{vk_ctx.caps.msaa_sample_counts} samples (the refusal was checked)")
-    with renderer(vk_ctx, None, settings={"msaa": msaa}) as r:
+    # aliasing off: every intermediate image stays readable after the frame
+    with renderer(vk_ctx, None, settings={"msaa": msaa, "aliasing": False}) as r:
         assert r.plan.resource("hdr_ms").samples == msaa
         r.render(1)
         assert_finite_resources(r)

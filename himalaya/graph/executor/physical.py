@@ -38,8 +38,14 @@ class PhysicalResources:
     def __init__(self, ctx: Context, plan: Plan) -> None:
         self.ctx = ctx
         self.by_name: dict[str, PhysicalResource] = {}
+        for group in plan.memory.groups:
+            members = [plan.resource(n) for n in group]
+            handles = ctx.resources.create_aliased_images(
+                [(r.name, self._image_desc(r, ())) for r in members])
+            for r, h in zip(members, handles, strict=True):
+                self.by_name[r.name] = PhysicalResource(r, (h,))
         for r in plan.resources:
-            if r.kind == "imported":
+            if r.kind == "imported" or r.name in self.by_name:
                 continue
             count = 2 if r.kind == "temporal" else 1
             families: tuple[int, ...] = ()
@@ -49,19 +55,21 @@ class PhysicalResources:
             for i in range(count):
                 name = f"{r.name}[{i}]" if count > 1 else r.name
                 if r.type == "image":
-                    assert r.format is not None
-                    desc = ImageDesc(
-                        r.format, r.width, r.height, mips=r.mips, layers=r.layers,
-                        samples=r.samples, usage=_flags("VK_IMAGE_USAGE_", r.usage),
-                        queue_families=families, cube=r.cube,
-                    )
-                    handles.append(ctx.resources.create_image(name, desc))
+                    handles.append(ctx.resources.create_image(name, self._image_desc(r, families)))
                 else:
                     usage = _flags("VK_BUFFER_USAGE_", r.usage)
                     handles.append(ctx.resources.create_buffer(
                         name, r.bytes, usage, "device", queue_families=families))
             self.by_name[r.name] = PhysicalResource(r, tuple(handles))
         self._prime(plan)
+
+    @staticmethod
+    def _image_desc(r: Resource, families: tuple[int, ...]) -> ImageDesc:
+        assert r.format is not None
+        return ImageDesc(
+            r.format, r.width, r.height, mips=r.mips, layers=r.layers, samples=r.samples,
+            usage=_flags("VK_IMAGE_USAGE_", r.usage), queue_families=families, cube=r.cube,
+        )
 
     def __getitem__(self, name: str) -> PhysicalResource:
         return self.by_name[name]

@@ -81,6 +81,8 @@ def read_after_frame(ctx: Context, plan: Plan, phys: PhysicalResources,
             raise ValueError(f"read_later: '{r.name}' ends the frame on the "
                              f"{r.final_queue} queue, whose family owns it; read an image "
                              "a graphics pass uses last, or compile without async compute")
+    for r in planned:
+        _check_not_overwritten(plan, r.name)
     cmd = submitter.begin_after_frame(parity)
     copies: dict[str, ImageCopy] = {}
     try:
@@ -105,6 +107,7 @@ def read_now(ctx: Context, plan: Plan, phys: PhysicalResources, parity: int,
     handle = phys[name].handle(parity, False)
     if r.type == "buffer":
         return readback_buffer(ctx, handle)
+    _check_not_overwritten(plan, name)
     if not (0 <= mip < r.mips and 0 <= layer < r.layers):
         raise ValueError(f"'{name}' has mips 0-{r.mips - 1} and layers 0-{r.layers - 1}; "
                          f"there is no mip {mip}, layer {layer}")
@@ -115,3 +118,13 @@ def read_now(ctx: Context, plan: Plan, phys: PhysicalResources, parity: int,
     if layout is None:
         raise ValueError(f"'{name}' mip {mip} layer {layer} is not used this frame")
     return readback_image(ctx, handle, layout, mip, layer)
+
+
+def _check_not_overwritten(plan: Plan, name: str) -> None:
+    later = plan.overwritten_later(name)
+    if later is not None:
+        raise ValueError(
+            f"'{name}' shares memory with '{later}', which the frame writes after it is done "
+            f"with '{name}' (transient aliasing): reading it back after the frame would read "
+            f"'{later}'. Set the pipeline setting aliasing: false (--set settings.aliasing=false) "
+            "to keep it")

@@ -22,7 +22,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 
 from himalaya.graph.plan import Barrier, PieceLayout
-from himalaya.graph.state import GraphState
+from himalaya.graph.state import GraphState, Node, Use
 from himalaya.graph.subresources import Subrange, merge
 from himalaya.graph.usage import Access, slot_access
 from himalaya.rhi.formats import FORMATS
@@ -56,39 +56,57 @@ class _State:
     level: int = -1
 
 
-def _steps(
-    state: GraphState, name: str, history: bool, atom: Subrange | None = None
-) -> list[_Step]:
+# (level, pass node, use) of one resource, in level order and file order within a level
+_Uses = list[tuple[int, Node, Use]]
+
+
+def _uses_by_resource(state: GraphState) -> dict[str, _Uses]:
     nodes = state.node_map
-    decl = state.decls[name]
-    is_depth = decl.image is not None and FORMATS[decl.image.format].depth
-    steps: list[_Step] = []
+    out: dict[str, _Uses] = {}
     for li, level in enumerate(state.levels):
-        by_queue: dict[str, _Step] = {}
         for pname in level:
             n = nodes[pname]
             for u in n.uses:
-                if u.resource != name or u.history != history:
-                    continue
-                if atom is not None and u.sub is not None and not u.sub.overlaps(atom):
-                    continue
-                resolved = any(x.slot.resolve_of == u.slot.name for x in n.uses)
-                acc = slot_access(u.slot, n.kind, is_depth=is_depth, resolved=resolved)
-                q = state.queues[pname]
-                step = by_queue.get(q)
-                if step is None:
-                    by_queue[q] = _Step(li, q, pname, acc, u.writes, u.creates, history)
-                else:
-                    step.access = step.access.merged(acc)
-                    step.writes |= u.writes
-                    step.discard &= u.creates
-        steps.extend(by_queue.values())
+                out.setdefault(u.resource, []).append((li, n, u))
+    return out
+
+
+def _steps(
+    state: GraphState, name: str, history: bool, uses: _Uses, atom: Subrange | None = None
+) -> list[_Step]:
+    decl = state.decls[name]
+    is_depth = decl.image is not None and FORMATS[decl.image.format].depth
+    steps: list[_Step] = []
+    by_queue: dict[str, _Step] = {}
+    current = -1
+    for li, n, u in uses:
+        if u.history != history:
+            continue
+        if atom is not None and u.sub is not None and not u.sub.overlaps(atom):
+            continue
+        if li != current:
+            steps.extend(by_queue.values())
+            by_queue, current = {}, li
+        resolved = any(x.slot.resolve_of == u.slot.name for x in n.uses)
+        acc = slot_access(u.slot, n.kind, is_depth=is_depth, resolved=resolved)
+        q = state.queues[n.name]
+        step = by_queue.get(q)
+        if step is None:
+            by_queue[q] = _Step(li, q, n.name, acc, u.writes, u.creates, history)
+        else:
+            step.access = step.access.merged(acc)
+            step.writes |= u.writes
+            step.discard &= u.creates
+    steps.extend(by_queue.values())
     return steps
 
 
 def barriers(state: GraphState) -> GraphState:
     out: list[Barrier] = []
     resources = dict(state.resources)
+    ends: dict[str, _State] = {}  # each resource's state at the end of a frame
+    firsts: dict[str, _Step] = {}
+    uses = _uses_by_resource(state)
     presented = state.doc.spec.outputs[0] if state.options.present else None
     for name, res in state.resources.items():
         atoms = state.atoms(name)
@@ -96,9 +114,9 @@ def barriers(state: GraphState) -> GraphState:
         per_atom = []
         for atom in atoms:
             within = atom if len(atoms) > 1 else None  # one piece: every use holds it
-            steps = _steps(state, name, False, within)
+            steps = _steps(state, name, False, uses[name], within)
             if temporal:
-                steps += _steps(state, name, True, within)
+                steps += _steps(state, name, True, uses[name], within)
             per_atom.append((atom, steps))
         every = [s for _, steps in per_atom for s in steps]
         concurrent = any(
@@ -122,7 +140,8 @@ def barriers(state: GraphState) -> GraphState:
             else:
                 start = _State("UNDEFINED" if res.type == "image" else None, steps[0].queue)
                 end = _walk(name, steps, start, [], concurrent)
-                _walk(name, steps, end, mine, concurrent)
+                ends[name] = _walk(name, steps, end, mine, concurrent)
+                firsts[name] = steps[0]
                 final_layout = current[-1].access.layout if current else None
             # a role enters the frame as the role before it in the cycle left the image
             history = [s for s in steps if s.history]
@@ -148,11 +167,45 @@ def barriers(state: GraphState) -> GraphState:
             entry_layouts=first.entry_layouts, final_queue=final_queue,
             pieces=tuple(pieces) if len(atoms) > 1 else (),
         )
+    if state.memory is not None:
+        out = _alias_hazards(out, state.memory.groups, ends, firsts)
     order = {name: i for i, level in enumerate(state.levels) for name in level}
     out.sort(key=lambda b: (b.level if b.level >= 0 else 1 << 30, b.kind == "release",
                             order.get(b.before or "", 0), b.resource, b.history,
                             b.layers or (0, 0), b.mips or (0, 0)))
     return state.with_(barriers=tuple(out), resources=resources)
+
+
+def _alias_hazards(
+    out: list[Barrier], groups: tuple[tuple[str, ...], ...], ends: dict[str, _State],
+    firsts: dict[str, _Step],
+) -> list[Barrier]:
+    """The first use of each image of an alias group (ordered by first level) also waits
+    for the last use of the image before it in the memory: earlier in the frame, or for
+    the first image the last one of the frame before."""
+    for group in groups:
+        for i, name in enumerate(group):
+            prev = ends[group[i - 1]]
+            first = firsts[name]
+            stages = prev.write_stages | prev.read_stages
+            for k, b in enumerate(out):
+                if b.resource == name and b.level == first.level and b.before == first.before \
+                        and b.kind == "barrier":
+                    out[k] = replace(
+                        b, src_stage=_union(b.src_stage, stages),
+                        src_access=_union(b.src_access, prev.write_access))
+                    break
+            else:
+                a = first.access
+                out.append(Barrier(first.level, first.queue, first.before, name, False,
+                                   _names(stages), _names(a.stages), _names(prev.write_access),
+                                   _names(a.accesses), "UNDEFINED", a.layout))
+    return out
+
+
+def _union(names: str, more: frozenset[str]) -> str:
+    have = frozenset(n for n in names.split("|") if n != "NONE")
+    return _names(have | more)
 
 
 def _merged(barriers: list[Barrier], mips: int, layers: int) -> list[Barrier]:

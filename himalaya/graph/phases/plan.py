@@ -51,4 +51,5 @@ def plan(state: GraphState) -> Plan:
         outputs=tuple(state.doc.spec.outputs),
         present=state.options.present,
         levels=state.levels,
+        **({"memory": state.memory} if state.memory is not None else {}),
     )

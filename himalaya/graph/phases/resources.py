@@ -25,6 +25,8 @@ def resources(state: GraphState) -> GraphState:
         if not uses:
             continue
         temporal = any(u.history for _, u in uses)
+        # active is in level order: the first and last levels that use it
+        lifetime = (order[uses[0][0].name], order[uses[-1][0].name])
         writers = tuple(dict.fromkeys(n.name for n, u in uses if u.writes))
         readers = tuple(dict.fromkeys(n.name for n, u in uses if not u.writes))
         if decl.image is not None:
@@ -45,7 +47,7 @@ def resources(state: GraphState) -> GraphState:
             out[name] = Resource(
                 name, "image", kind, img.format, img.size.describe(), ext.width, ext.height,
                 img.samples, ext.layers, ext.mips, 0, tuple(sorted(flags)), None, writers,
-                readers, cube=img.cube,
+                readers, cube=img.cube, lifetime=lifetime,
             )
         else:
             buf = decl.buffer
@@ -60,5 +62,6 @@ def resources(state: GraphState) -> GraphState:
             out[name] = Resource(
                 name, "buffer", kind, None, size, 0, 0, 1, 1, 1,
                 buf.resolve(state.options.viewport), tuple(sorted(flags)), None, writers, readers,
+                lifetime=lifetime,
             )
     return state.with_(resources=out)

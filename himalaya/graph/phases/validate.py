@@ -27,12 +27,14 @@ def validate(
     doc: PipelineDoc, options: CompileOptions, registry: PassRegistry = REGISTRY
 ) -> GraphState:
     spec = doc.spec
-    settings = {**spec.settings, **options.settings}
+    # `--set settings.NAME=VALUE` arrives as overrides of a pass called "settings"
+    from_cli = options.overrides.get("settings", {}) if "settings" not in spec.passes else {}
+    settings = {**spec.settings, **options.settings, **from_cli}
     errors: list[GraphError] = []
     nodes: list[Node] = []
 
     for name in options.overrides:
-        if name not in spec.passes:
+        if name not in spec.passes and not (name == "settings" and from_cli):
             errors.append(doc.error(("passes",), f"parameter override for unknown pass '{name}'"))
 
     for index, (name, p) in enumerate(spec.passes.items()):
