@@ -5,7 +5,6 @@ it knows no pass (each pass takes what it needs from the scene and the frame dat
 from __future__ import annotations
 
 import contextlib
-import functools
 import logging
 import math
 from collections.abc import Callable
@@ -16,9 +15,9 @@ from typing import Any
 import numpy as np
 
 from himalaya.app.errors import UsageError
-from himalaya.app.exposure import exposure_scale
 from himalaya.graph.schema import PipelineDoc
 from himalaya.graph.state import CompileOptions
+from himalaya.scene.frame_lighting import write_scene_lighting
 from himalaya.scene.scene_data import Light, SceneData
 
 log = logging.getLogger("himalaya.app")
@@ -83,6 +82,7 @@ class Renderer:
         self.pt_scene = None
         self.sun: Light | None = None
         self._equirect: np.ndarray | None = None
+        self._env_mean = 0.0  # the environment's mean radiance, for metering
         try:
             self._setup_lighting(env, env_size)
             features = set(self.scene.features())
@@ -148,11 +148,9 @@ class Renderer:
         return self.executor.readback()
 
     def path_tracer(self) -> Any:
-        """The plan's path-tracing pass, or None."""
-        for p in self.plan.passes:
-            if p.kind == "ray_tracing":
-                return p
-        return None
+        """The plan's accumulating path tracer (the pass with the ``radiance`` role), or
+        None."""
+        return self.plan.pass_with_role("radiance")
 
     def rejected_samples(self, samples: int) -> int:
         """NaN/Inf samples the path tracer rejected over ``samples`` samples per pixel
@@ -162,7 +160,7 @@ class Renderer:
         pt = self.path_tracer()
         if pt is None:
             raise UsageError(f"{self.plan.file} has no path-tracing pass")
-        radiance = self.executor.readback(self._slot_resource(pt, "radiance"))
+        radiance = self.executor.readback(dict(pt.roles)["radiance"])
         return rejected_samples(radiance, samples)
 
     def path_tracing_notes(self, samples: int) -> list[str]:
@@ -198,7 +196,11 @@ class Renderer:
         if pt is None:
             raise UsageError(f"denoising needs a path-tracing pipeline; {self.plan.file} "
                              "has none")
-        return {slot: self._slot_resource(pt, slot) for slot in ("radiance", "albedo", "normal")}
+        roles = dict(pt.roles)
+        missing = [r for r in ("radiance", "albedo", "normal") if r not in roles]
+        if missing:
+            raise UsageError(f"pass '{pt.name}' ({pt.type}) has no {', '.join(missing)} wired")
+        return {role: roles[role] for role in ("radiance", "albedo", "normal")}
 
     def to_display(self, radiance: np.ndarray) -> np.ndarray:
         """Linear radiance as the pipeline's tonemap pass would show it (RGBA8), on the
@@ -208,21 +210,19 @@ class Renderer:
     def display_transform(self) -> Callable[[np.ndarray], np.ndarray]:
         """``to_display`` with today's exposure and operator fixed, callable on any thread
         (the viewer tonemaps a denoised image on the denoiser's worker)."""
-        from himalaya.app.pt_output import display
+        from himalaya.graph.registry import REGISTRY
 
         ex = self.executor
-        tonemap = next((p for p in self.plan.passes if p.type == "tonemap"), None)
-        scale = float(ex.frame_data["exposure"])
-        operator = "aces"
-        if tonemap is not None:
-            params = ex.params_of(tonemap.name)
-            scale = 2.0 ** params["exposure"] * (scale if params["metered"] else 1.0)
-            operator = params["operator"]
-        return functools.partial(display, exposure_scale=scale, operator=operator)
-
-    @staticmethod
-    def _slot_resource(planned: Any, slot: str) -> str:
-        return next(s.resource for s in planned.slots if s.slot == slot)
+        shown = self.plan.pass_with_role("display_input")
+        transform = None
+        if shown is not None:
+            cls = REGISTRY.get(shown.type)
+            if cls is not None:
+                transform = cls.display_transform(ex.pass_params(shown.name), ex.frame_data)
+        if transform is None:
+            raise UsageError(f"pipeline {self.plan.file} has no display pass (a pass with "
+                             "the display_input role and a CPU display transform)")
+        return transform
 
     def set_camera(self, index: int | None) -> None:
         """Switch to glTF camera ``index`` (None: the framing view); restarts histories."""
@@ -234,13 +234,12 @@ class Renderer:
         return self.executor.readback(self.hdr_resource())
 
     def hdr_resource(self) -> str:
-        """The resource the tonemap pass reads."""
-        for p in self.plan.passes:
-            if p.type == "tonemap":
-                for s in p.slots:
-                    if s.slot == "color" and s.resource:
-                        return s.resource
-        raise UsageError(f"pipeline {self.plan.file} has no tonemap pass to take HDR from")
+        """The linear HDR image the display pass reads (its ``display_input`` role)."""
+        resource = self.plan.role_resource("display_input")
+        if resource is None:
+            raise UsageError(f"pipeline {self.plan.file} has no display pass (tonemap) to "
+                             "take HDR from")
+        return resource
 
     def set(self, pass_name: str, **values: Any) -> None:
         self.executor.set_params(pass_name, **values)
@@ -333,24 +332,8 @@ class Renderer:
         self._env_mean = float(np.mean(equirect))
 
     def _write_static_frame_data(self) -> None:
-        fd = self.executor.frame_data
-        fd["light_count"] = len(self.scene.lights)
-        sun_lux = 0.0
-        if self.sun is not None:
-            index = next(i for i, light in enumerate(self.scene.lights)
-                         if light.type == "directional")
-            fd["sun_light"] = index + 1
-            fd["sun_direction"] = (*self.sun.direction, 1.0)
-            fd["sun_radiance"] = (*(np.asarray(self.sun.color) * self.sun.intensity), 0.0)
-            sun_lux = self.sun.intensity
-        if self.ibl is not None:
-            fd["env_cubemap"] = self.ibl.environment_index
-            fd["irradiance_cubemap"] = self.ibl.irradiance_index
-            fd["prefiltered_cubemap"] = self.ibl.prefiltered_index
-            fd["brdf_lut"] = self.ibl.brdf_lut_index
-            fd["prefiltered_mips"] = self.ibl.prefiltered_mips - 1
-        env_irradiance = math.pi * self._env_mean if self.ibl is not None else 0.0
-        fd["exposure"] = exposure_scale(sun_lux + env_irradiance)
+        write_scene_lighting(self.executor.frame_data, self.scene.lights, self.sun, self.ibl,
+                             self._env_mean)
 
     def _destroy_scene(self) -> None:
         if self.ctx is None:

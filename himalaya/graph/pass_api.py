@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
+import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from himalaya.graph.slots import Slot
@@ -65,6 +66,11 @@ class Pass:
     # A pass whose commands change every frame (a UI overlay): the executor records it
     # anew each frame, in a command buffer of its own, and replays everything else.
     records_every_frame: ClassVar[bool] = False
+    # What an application may ask of this pass without knowing its type: role -> slot.
+    # Roles used by Himalaya's applications: "display_input" (the linear HDR image a
+    # display transform reads) and "display" (its result); "radiance", "albedo" and
+    # "normal" (an accumulating renderer's mean radiance and first-hit AOVs).
+    roles: ClassVar[Mapping[str, str]] = {}
     Params: ClassVar[type[PassParams]] = PassParams
 
     def __init__(self, name: str, params: PassParams, settings: Mapping[str, Any]) -> None:
@@ -85,6 +91,15 @@ class Pass:
     def frame_update(self, frame: FrameUpdate) -> None:
         """Per-frame host work before the frame is submitted: write what this pass owns in
         the GlobalUBO (``frame.data``), from the camera and the scene. Keep it cheap."""
+
+    @classmethod
+    def display_transform(
+        cls, params: PassParams, frame_data: Any
+    ) -> Callable[[np.ndarray], np.ndarray] | None:
+        """For a pass with the ``display_input`` role: the same mapping on the CPU, from
+        linear radiance (h, w, >= 3) to the display image, with today's parameters and
+        GlobalUBO values fixed (for images made outside the graph, e.g. denoised ones)."""
+        return None
 
     def set_params(self, params: PassParams) -> None:
         """Non-structural parameter change: takes effect from the next recorded frame."""

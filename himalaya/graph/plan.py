@@ -28,6 +28,8 @@ class PlannedPass:
     queue: str
     order: int  # position in execution order
     slots: tuple[PlannedSlot, ...]
+    # (role, resource) for each role of the pass type (Pass.roles) whose slot is wired
+    roles: tuple[tuple[str, str], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -191,6 +193,15 @@ class Plan:
             if p.name == name:
                 return p
         raise KeyError(name)
+
+    def pass_with_role(self, role: str) -> PlannedPass | None:
+        """The first pass in execution order that plays ``role`` (see Pass.roles)."""
+        return next((p for p in self.passes if any(r == role for r, _ in p.roles)), None)
+
+    def role_resource(self, role: str) -> str | None:
+        """The resource wired to the slot that plays ``role``, or None."""
+        p = self.pass_with_role(role)
+        return None if p is None else dict(p.roles)[role]
 
     def barriers_before(self, level: int, queue: str = "graphics") -> list[Barrier]:
         return [

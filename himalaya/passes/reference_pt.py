@@ -29,6 +29,7 @@ class ReferencePathTracer(Pass):
 
     kind = "ray_tracing"
     requires = ("ray_tracing",)
+    roles = {"radiance": "radiance", "albedo": "albedo", "normal": "normal"}
 
     class Params(PassParams):
         max_bounces: int = knob(8, "longest path, in bounces after the camera ray",

@@ -218,3 +218,18 @@ def test_async_overlap_plan_on_any_device(vk_ctx):
         ex.render(2)
         img = ex.readback()
     assert img[..., 2].max() > 0 and img[..., 0].max() > 0
+
+
+def test_tonemap_display_transform_matches_the_pass(vk_ctx):
+    """The CPU transform the viewer applies to denoised images is the GPU pass's."""
+    from himalaya.graph.registry import REGISTRY
+
+    with executor(vk_ctx, "fan_in", size=(64, 48)) as ex:
+        ex.render(1)
+        hdr = ex.readback("hdr")
+        ldr = ex.readback()
+        tonemap = ex.plan.pass_with_role("display_input")
+        assert tonemap is not None and ex.plan.role_resource("display_input") == "hdr"
+        cls = REGISTRY.get(tonemap.type)
+        shown = cls.display_transform(ex.pass_params(tonemap.name), ex.frame_data)(hdr)
+    assert np.abs(shown.astype(int) - ldr.astype(int)).max() <= 1

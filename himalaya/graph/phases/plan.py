@@ -31,8 +31,10 @@ def plan(state: GraphState) -> Plan:
                     bool(u and u.history), kind, binding if kind else None, mips, layers))
                 if kind:
                     binding += 1
+            roles = tuple((role, wired[slot].resource) for role, slot in n.cls.roles.items()
+                          if slot in wired)
             passes.append(PlannedPass(
-                name, n.type_name, n.kind, li, state.queues[name], order, tuple(slots)))
+                name, n.type_name, n.kind, li, state.queues[name], order, tuple(slots), roles))
             order += 1
     culled = tuple(
         CulledPass(n.name, n.type_name, state.culled[n.name])
