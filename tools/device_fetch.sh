@@ -5,7 +5,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 mkdir -p .gl/debs .gl/wheels
-(cd .gl/debs && apt-get download libvulkan1 vulkan-validationlayers libshaderc1 \
+(cd .gl/debs && apt-get download libvulkan1 vulkan-validationlayers libshaderc1 spirv-cross \
     libegl1 libglvnd0 libopengl0 libgl1 libglx0 libgles2 \
     && apt-get download -t bookworm-backports glslc)
 .venv/bin/pip download -q --only-binary=:all: --python-version 3.12 --implementation cp \

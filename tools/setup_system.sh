@@ -1,13 +1,15 @@
 #!/usr/bin/env bash
 # Installs the system packages Himalaya needs on a bare Debian 12/13 machine:
 # the Vulkan loader, Mesa lavapipe with ray tracing (Mesa >= 25), the Khronos
-# validation layer, glslc, Xvfb. Installs nothing when everything is already there.
+# validation layer, glslc, spirv-cross (shader interface checks), Xvfb. Installs nothing
+# when everything is already there.
 set -euo pipefail
 
 have_tools() {
     command -v glslc >/dev/null 2>&1 || return 1
     command -v Xvfb >/dev/null 2>&1 || return 1
     command -v dot >/dev/null 2>&1 || return 1
+    command -v spirv-cross >/dev/null 2>&1 || return 1
     python3 -m venv --help >/dev/null 2>&1 || return 1
     ldconfig -p 2>/dev/null | grep -q 'libvulkan.so.1' || return 1
     ls /usr/share/vulkan/explicit_layer.d/VkLayer_khronos_validation.json >/dev/null 2>&1 || return 1
@@ -28,13 +30,14 @@ fi
 
 if [ "$(id -u)" != 0 ]; then
     echo "himalaya setup: system packages are missing (Vulkan loader, Mesa >= 25 lavapipe," >&2
-    echo "validation layer, glslc, Xvfb) and this is not root; install them or rerun as root." >&2
+    echo "validation layer, glslc, spirv-cross, Xvfb) and this is not root; install them or" >&2
+    echo "rerun as root." >&2
     exit 1
 fi
 
 . /etc/os-release
 export DEBIAN_FRONTEND=noninteractive
-pkgs="libvulkan1 vulkan-tools vulkan-validationlayers xvfb xauth graphviz python3-venv
+pkgs="libvulkan1 vulkan-tools vulkan-validationlayers spirv-cross xvfb xauth graphviz python3-venv
       libglfw3 libx11-6 libxrandr2 libxinerama1 libxcursor1 libxi6"
 if [ "${VERSION_CODENAME:-}" = bookworm ]; then
     if ! grep -rqs bookworm-backports /etc/apt/sources.list /etc/apt/sources.list.d/; then

@@ -430,8 +430,11 @@ class Executor:
     def _setup(self, instance: Pass, planned: Any, slots: dict[str, Any]) -> None:
         colors, depth, samples = attachment_formats(planned, slots, self._plan)
         wired = frozenset(s.slot for s in planned.slots if s.resource is not None)
+        slot_names = tuple(s.slot for s in planned.slots if s.descriptor)
         instance.setup(Setup(self.ctx, push_kinds(planned), colors, depth, samples,
-                             wired=wired, scene=self.scene, settings=self._state.settings))
+                             wired=wired, scene=self.scene, settings=self._state.settings,
+                             pass_name=planned.name, pass_type=planned.type,
+                             slot_names=slot_names))
 
     def _record(self) -> None:
         """Record every segment that is replayed (dynamic ones are recorded per frame)."""

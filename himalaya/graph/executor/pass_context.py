@@ -6,6 +6,7 @@ from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from typing import Any
 
+from himalaya.graph.executor.interface import check_interface
 from himalaya.graph.subresources import Subrange
 from himalaya.rhi import vk
 from himalaya.rhi.context import Context
@@ -28,8 +29,14 @@ class Setup:
         wired: frozenset[str] = frozenset(),
         scene: Any = None,
         settings: Mapping[str, Any] | None = None,
+        pass_name: str = "",
+        pass_type: str = "",
+        slot_names: tuple[str, ...] = (),
     ) -> None:
         self._ctx = ctx
+        self._pass = (pass_name, pass_type)
+        # the slot of each set-2 binding, for the interface check (none: not checked)
+        self._slot_names = slot_names
         self.push_kinds = push_kinds
         self.color_formats = color_formats
         self.depth_format = depth_format
@@ -46,9 +53,25 @@ class Setup:
         """False for an optional slot the pipeline file left unconnected."""
         return slot in self._wired
 
+    def _check(self, stages: list[tuple[str, str]], defines: dict[str, str] | None,
+               push_constant_size: int) -> None:
+        """Match the shaders' set-2 bindings and push constants to the pass's slots."""
+        if not self._slot_names and self.push_kinds:
+            return
+        shaders = self._ctx.pipelines.shaders
+        compiled = []
+        for path, stage in stages:
+            source = shaders.resolve(path)
+            compiled.append((shaders.display(source), source,
+                             shaders.compile(path, defines, stage)))
+        check_interface(*self._pass, compiled, self.push_kinds, self._slot_names,
+                        push_constant_size)
+
     def compute(
         self, shader: str, *, defines: dict[str, str] | None = None, push_constant_size: int = 0
     ) -> Pipeline:
+        # checked before the driver sees a layout the shader does not fit
+        self._check([(shader, "compute")], defines, push_constant_size)
         return self._ctx.pipelines.compute(
             shader, defines, self.push_kinds, push_constant_size, bound_set=True)
 
@@ -64,6 +87,8 @@ class Setup:
         desc.setdefault("depth_test", self.depth_format is not None)
         desc.setdefault("depth_write", self.depth_format is not None)
         desc.setdefault("color_formats", self.color_formats)
+        stages = [(vert, "vertex")] + ([(frag, "fragment")] if frag is not None else [])
+        self._check(stages, defines, push_constant_size)
         return self._ctx.pipelines.graphics(GraphicsDesc(
             vert=vert, frag=frag, defines=defines, depth_format=self.depth_format,
             samples=self.samples, push_kinds=self.push_kinds,
@@ -84,6 +109,9 @@ class Setup:
         iteratively in the raygen shader)."""
         from himalaya.rhi.rt_pipeline import HitGroup, RayTracingDesc
 
+        stages = [(raygen, None), *((m, None) for m in miss)]
+        stages += [(h, None) for group in hit_groups for h in group if h is not None]
+        self._check(stages, defines, push_constant_size)  # type: ignore[arg-type]
         return self._ctx.pipelines.ray_tracing(RayTracingDesc(
             raygen=raygen, miss=miss,
             hit_groups=tuple(HitGroup(closest_hit=c, any_hit=a) for c, a in hit_groups),
