@@ -79,6 +79,10 @@ class PlanCache:
             tuple(sorted(structural)),
             _freeze(dict(options.settings)),
             options.random_order_seed,
+            tuple(sorted((n, s.key) for n, s in options.stored.items())),
+            # every parameter of every pass enters a persistent image's content key
+            _freeze({k: dict(v) for k, v in options.overrides.items()})
+            if doc.spec.persistent else (),
         )
 
     def get(self, doc: PipelineDoc, options: CompileOptions) -> Plan:

@@ -71,6 +71,10 @@ class Resource:
     # into Plan.memory.groups), and its (first, last) level in the frame
     alias_group: int | None = None
     lifetime: tuple[int, int] | None = None
+    # "persistent": kept in the executor's PersistentStore across plans (written this
+    # frame), "stored": read from it; with the content key it was made for
+    store: str = ""
+    key: str = ""
 
 
 @dataclass(frozen=True)
@@ -249,6 +253,7 @@ class Plan:
                     "cube": r.cube,
                     "usage": list(r.usage),
                     "alias_group": r.alias_group,
+                    "store": r.store or None,
                 }
                 for r in self.resources
             ],

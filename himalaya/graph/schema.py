@@ -90,11 +90,23 @@ class PassSpec(_Strict):
         return v
 
 
+class PersistentSpec(_Strict):
+    """A resource that outlives plans: made once per content and kept (a baked IBL, a
+    lightmap atlas), imported by name by other pipelines."""
+
+    key: list[str] = Field(default_factory=list, description=(
+        "settings whose values identify the content (with the resource's description "
+        "and its writers' parameters): when one changes, the writers run again"))
+
+
 class PipelineSpec(_Strict):
     pipeline: str
     description: str = ""
     settings: dict[str, bool | int | float | str] = Field(default_factory=dict)
     resources: dict[str, ResourceSpec] = Field(default_factory=dict)
+    persistent: dict[str, PersistentSpec] = Field(default_factory=dict)
+    imports: list[str] = Field(default_factory=list, description=(
+        "persistent resources made by other pipelines that this one reads"))
     passes: dict[str, PassSpec]
     outputs: list[str] = Field(min_length=1)
 

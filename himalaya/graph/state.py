@@ -39,6 +39,17 @@ class CompileOptions:
     # AMD RPS's check: passes of one level run in an order drawn from this seed instead of
     # file order, so that work which only worked because of file order shows up
     random_order_seed: int | None = None
+    # persistent images that exist already, by name (the executor's PersistentStore):
+    # what `imports:` may read, and the content key each was made for
+    stored: Mapping[str, StoredImage] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class StoredImage:
+    """A persistent image as the compiler sees it: its description and content key."""
+
+    image: ImageDesc
+    key: str
 
 
 @dataclass(frozen=True)
@@ -92,7 +103,11 @@ class ResourceDecl:
     type: str  # "image" | "buffer"
     image: ImageDesc | None
     buffer: BufferDesc | None
-    creator: str  # the pass whose slot description was used
+    creator: str  # the pass whose slot description was used ("" for an import)
+    # "persistent" (made here, kept across plans), "stored" (made before, in the store
+    # and up to date: read only) or "" (an ordinary frame resource)
+    store: str = ""
+    key: str = ""  # a persistent resource's content key
 
 
 @dataclass(frozen=True)
@@ -133,6 +148,12 @@ class GraphState:
     @property
     def node_map(self) -> dict[str, Node]:
         return {n.name: n for n in self.nodes}
+
+    @property
+    def stored(self) -> frozenset[str]:
+        """Resources read from the persistent store this frame (imports, and persistent
+        resources whose content is up to date): nothing here writes them."""
+        return frozenset(n for n, d in self.decls.items() if d.store == "stored")
 
     def active_nodes(self) -> list[Node]:
         return [n for n in self.nodes if n.name not in self.culled]

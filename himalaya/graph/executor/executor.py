@@ -35,10 +35,12 @@ from himalaya.graph.executor.present import (
     PresentSync,
     PresentTarget,
     barrier_groups,
+    last_graphics_segment,
     present_segments,
     presented_layout,
 )
 from himalaya.graph.executor.readback import FrameReadback, read_after_frame, read_now
+from himalaya.graph.executor.store import PersistentStore
 from himalaya.graph.executor.submit import FrameSubmitter
 from himalaya.graph.executor.timings import FrameTimings
 from himalaya.graph.frame_data import GLOBAL_UBO, default_frame_data, jitter_offset, write_camera
@@ -71,9 +73,11 @@ class Executor:
         timing_interval: int = 16,
         scene: Any = None,
         camera: Any = None,
+        store: PersistentStore | None = None,
     ) -> None:
         """``scene``: a GpuScene whose buffers the scene passes draw; ``camera``: a
-        himalaya.scene.camera.View (or None for identity matrices).
+        himalaya.scene.camera.View (or None for identity matrices); ``store``: where
+        persistent images live (default: the context's own).
         ``timing_interval``: read the GPU timestamps every that many frames (reading
         them can stall the host on some drivers, lavapipe among them)."""
         if ctx.frames_in_flight != FRAMES_IN_FLIGHT:
@@ -88,6 +92,7 @@ class Executor:
         self.cache = cache or PlanCache(registry)
         self.scene = scene
         self.camera = camera
+        self.store = store or PersistentStore.of(ctx)
         self._written_camera: Any = None
         # frames since which histories hold valid contents (0: since the build) and since
         # which accumulating passes accumulate (a camera move restarts only the latter)
@@ -98,6 +103,8 @@ class Executor:
         self.accumulation_epoch = 0
         self._last_view_proj: np.ndarray | None = None
         self.frame = 0  # frames since the last rebuild
+        self._in_job = False  # a job marks persistent images made when it is done
+        self._making: list[Any] = []
         self.total_frames = 0
         self.rebuilds = 0
         self.frame_data = default_frame_data()
@@ -184,6 +191,21 @@ class Executor:
         self._submitter.submit(slot, sync)
         self.frame += 1
         self.total_frames += 1
+        if self._making and not self._in_job:
+            self.finish_persistent()
+
+    def finish_persistent(self) -> None:
+        """The persistent images this plan makes are made: once the frame is done, the
+        store keeps them for their content and the plan is rebuilt without their
+        writers. (A job calls this after its last iteration; a plain frame after itself.)"""
+        if not self._making:
+            return
+        self.wait_idle()
+        for r in self._making:
+            self.store.mark_valid(r.name, r.key)
+        log.info("persistent %s made; rebuilding without their writers",
+                 ", ".join(r.name for r in self._making))
+        self._rebuild()
 
     def pass_params(self, pass_name: str) -> Any:
         """The pass's parameter model instance (a PassParams) it records with now."""
@@ -304,7 +326,9 @@ class Executor:
         structural = set(values) & set(node.cls.Params.structural_fields())
         old = self.options
         self.options = replace(self.options, overrides=overrides)
-        if structural:
+        # a culled pass has nothing to update in place; and every parameter is part of a
+        # persistent image's content, which decides what the plan must make
+        if structural or pass_name not in self._passes or self.doc.spec.persistent:
             self._rebuild(restore=old)
         else:
             self.wait_idle()
@@ -370,14 +394,19 @@ class Executor:
 
     def _build(self) -> None:
         ctx = self.ctx
-        self._state = self.cache.state_for(self.doc, self.options)
-        self._plan = plan = self.cache.get(self.doc, self.options)
+        # what the store holds decides which persistent images still need making
+        compiled = replace(self.options, stored=self.store.stored())
+        self._state = self.cache.state_for(self.doc, compiled)
+        self._plan = plan = self.cache.get(self.doc, compiled)
+        self._making = [r for r in plan.resources if r.store == "persistent"]
         nodes = self._state.node_map
         self._check_device_limits(plan)
-        self._phys = PhysicalResources(ctx, plan)
-        self._imported = [r.name for r in plan.resources if r.kind == "imported"]
+        self._phys = PhysicalResources(ctx, plan, self.store)
+        self._imported = [plan.outputs[0]] if plan.present else []  # the swapchain image
         self._dynamic_segments = [s for s in plan.segments if s.dynamic]
         dynamic = {p for seg in self._dynamic_segments for p in seg.passes}
+        last = last_graphics_segment(plan)
+        self._last_graphics = last.index if last is not None else -1
         self._acquire_segment, self._present_segment = present_segments(
             plan, dynamic, self.doc.file)
         default = ctx.resources.image(ctx.descriptors.bindless.defaults[BLACK])
@@ -459,6 +488,9 @@ class Executor:
                 if self._submitter.queue_of(name) == seg.queue:
                     self._record_pass(cmd, prepared[name], slot, ts, order[name])
             self._batch(batches, cmd, level, seg.queue, "after", slot)
+        if seg.index == self._last_graphics:
+            # persistent images go back to the store's layout after the frame's work
+            self._batch(batches, cmd, -1, "graphics", "end", slot)
         if seg.index == self._present_segment:
             if capture is not None:
                 capture.record(cmd, presented_layout(self._plan))

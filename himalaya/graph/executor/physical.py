@@ -7,6 +7,7 @@ the current image is ``images[p]`` and the history is ``images[1 - p]``.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from himalaya.graph.plan import Plan, Resource
 from himalaya.rhi import vk
@@ -14,6 +15,9 @@ from himalaya.rhi.barriers import BarrierBatch, ImageBarrier
 from himalaya.rhi.context import Context
 from himalaya.rhi.desc import ImageDesc
 from himalaya.rhi.handles import BufferHandle, ImageHandle
+
+if TYPE_CHECKING:
+    from himalaya.graph.executor.store import PersistentStore
 
 
 def _flags(prefix: str, names: tuple[str, ...]) -> int:
@@ -35,9 +39,16 @@ class PhysicalResource:
 
 
 class PhysicalResources:
-    def __init__(self, ctx: Context, plan: Plan) -> None:
+    def __init__(self, ctx: Context, plan: Plan, store: PersistentStore | None = None) -> None:
         self.ctx = ctx
         self.by_name: dict[str, PhysicalResource] = {}
+        self._borrowed: set[str] = set()  # the store's images: it keeps them
+        for r in plan.resources:
+            if r.store:
+                if store is None:
+                    raise ValueError(f"'{r.name}' is persistent: the executor needs a store")
+                self.by_name[r.name] = PhysicalResource(r, (store.image(r),))
+                self._borrowed.add(r.name)
         for group in plan.memory.groups:
             members = [plan.resource(n) for n in group]
             handles = ctx.resources.create_aliased_images(
@@ -45,7 +56,7 @@ class PhysicalResources:
             for r, h in zip(members, handles, strict=True):
                 self.by_name[r.name] = PhysicalResource(r, (h,))
         for r in plan.resources:
-            if r.kind == "imported" or r.name in self.by_name:
+            if (r.kind == "imported" and not r.store) or r.name in self.by_name:
                 continue
             count = 2 if r.kind == "temporal" else 1
             families: tuple[int, ...] = ()
@@ -89,8 +100,8 @@ class PhysicalResources:
         jobs = []
         for phys in self.by_name.values():
             r = phys.plan
-            if r.type != "image":
-                continue
+            if r.type != "image" or r.store:
+                continue  # the store made its images ready
             temporal = r.kind == "temporal"
             # an image used in pieces enters the frame with a layout per piece
             pieces = [(p.entry_layouts, {"base_mip": p.mips[0], "mip_count": p.mips[1],
@@ -127,9 +138,9 @@ class PhysicalResources:
         self.ctx.commands.immediate(record)
 
     def destroy(self) -> None:
-        for phys in self.by_name.values():
-            if phys.plan.kind == "imported":
-                continue  # its owner (the swapchain) destroys it
+        for name, phys in self.by_name.items():
+            if phys.plan.kind == "imported" or name in self._borrowed:
+                continue  # its owner (the swapchain, the store) destroys it
             for h in phys.handles:
                 self.ctx.resources.destroy(h)
         self.by_name.clear()

@@ -124,14 +124,27 @@ def barrier_groups(plan: Plan, *, dynamic: bool) -> dict[tuple[int, str, str], l
     replayed. The final level -1 (to PRESENT_SRC) goes with the presenting segment,
     which records every frame."""
     per_frame = {(lv, seg.queue) for seg in plan.segments if seg.dynamic for lv in seg.levels}
+    presented = plan.outputs[0] if plan.present else None
+    last = last_graphics_segment(plan)
     groups: dict[tuple[int, str, str], list] = {}
     for b in plan.barriers:
-        level_dynamic = (b.level, b.queue) in per_frame if b.level >= 0 else plan.present
+        where = "after" if b.kind == "release" else "before"
+        if b.level >= 0:
+            level_dynamic = (b.level, b.queue) in per_frame
+        elif b.resource == presented:
+            level_dynamic = True
+        else:
+            # a persistent image handed back to the store: after the last graphics work
+            level_dynamic, where = last is not None and last.dynamic, "end"
         if level_dynamic != dynamic:
             continue
-        where = "after" if b.kind == "release" else "before"
         groups.setdefault((b.level, b.queue, where), []).append(b)
     return groups
+
+
+def last_graphics_segment(plan: Plan) -> Any:
+    graphics = [seg for seg in plan.segments if seg.queue == "graphics"]
+    return graphics[-1] if graphics else None
 
 
 def present_segments(plan: Plan, dynamic: set[str], file: str) -> tuple[int, int]:
@@ -139,7 +152,7 @@ def present_segments(plan: Plan, dynamic: set[str], file: str) -> tuple[int, int
     acquire semaphore, the last records the transition to PRESENT_SRC and signals the
     "rendered" semaphore. (-1, -1) when nothing is imported. An imported image changes
     every frame, so only passes that record every frame may touch it."""
-    imported = {r.name for r in plan.resources if r.kind == "imported"}
+    imported = {plan.outputs[0]} if plan.present else set()
     if not imported:
         return -1, -1
     users = set()
@@ -159,6 +172,6 @@ def present_segments(plan: Plan, dynamic: set[str], file: str) -> tuple[int, int
 
 def presented_layout(plan: Plan) -> str:
     """The layout the presented image is in before its transition to PRESENT_SRC."""
-    b = next(b for b in plan.barriers if b.level == -1)
+    b = next(b for b in plan.barriers if b.level == -1 and b.resource == plan.outputs[0])
     assert b.old_layout is not None
     return b.old_layout

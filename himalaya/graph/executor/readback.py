@@ -73,7 +73,7 @@ def read_after_frame(ctx: Context, plan: Plan, phys: PhysicalResources,
     ``parity`` left them (``frame``: frames rendered since the build)."""
     planned = [plan.resource(name) for name in resources]
     for r in planned:
-        if r.type == "buffer" or r.kind == "imported" or r.final_layout is None:
+        if r.type == "buffer" or (r.kind == "imported" and not r.store) or r.final_layout is None:
             raise ValueError(f"read_later reads graph images; '{r.name}' is a {r.type} "
                              f"({r.kind})")
         if r.sharing == "exclusive" and r.final_queue not in (None, "graphics"):

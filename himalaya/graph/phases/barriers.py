@@ -28,6 +28,8 @@ from himalaya.graph.usage import Access, slot_access
 from himalaya.rhi.formats import FORMATS
 
 ACQUIRE_STAGE = "COLOR_ATTACHMENT_OUTPUT"
+# where persistent images rest between frames and plans, ready to be sampled
+STORE_LAYOUT = "SHADER_READ_ONLY_OPTIMAL"
 
 
 def _names(items: frozenset[str] | set[str]) -> str:
@@ -130,7 +132,20 @@ def barriers(state: GraphState) -> GraphState:
                 continue  # a piece no active pass touches stays as it is
             mine: list[Barrier] = []
             current = [s for s in steps if not s.history]
-            if name == presented:
+            if res.store:
+                # A store image rests in STORE_LAYOUT between frames and plans. Reading it,
+                # nothing is pending (it was made in a submission that has completed);
+                # making it, the first use waits for whatever came before.
+                pending = frozenset({"ALL_COMMANDS"}) if res.store == "persistent" else frozenset()
+                s = _State(STORE_LAYOUT, steps[0].queue, write_stages=pending)
+                s = _walk(name, steps, s, mine, concurrent)
+                if s.layout != STORE_LAYOUT:
+                    mine.append(Barrier(
+                        -1, s.queue, None, name, False, _names(s.write_stages | s.read_stages),
+                        "ALL_COMMANDS", _names(s.write_access), "SHADER_SAMPLED_READ", s.layout,
+                        STORE_LAYOUT))
+                final_layout = STORE_LAYOUT
+            elif name == presented:
                 s = _State("UNDEFINED", "graphics", write_stages=frozenset({ACQUIRE_STAGE}))
                 s = _walk(name, steps, s, mine, concurrent)
                 mine.append(Barrier(

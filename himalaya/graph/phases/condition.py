@@ -19,12 +19,17 @@ from himalaya.graph.state import GraphState, Node, Use
 def condition(state: GraphState) -> GraphState:
     features = state.options.features
     culled: dict[str, str] = {}
+    stored = state.stored
     for n in state.nodes:
         missing = [f for f in n.cls.requires if f not in features]
+        made = [u.resource for u in n.uses if u.writes and u.resource in stored]
         if missing:
             culled[n.name] = f"requires {missing[0]}: {missing_reason(missing[0])}"
         elif n.when is not None and not evaluate(n.when, features, state.settings):
             culled[n.name] = f"when: {state.doc.spec.passes[n.name].when} is false"
+        elif made:
+            culled[n.name] = (f"persistent '{made[0]}' is up to date (made before for this "
+                              "content)")
 
     nodes = list(state.nodes)
     changed = True
@@ -44,7 +49,7 @@ def condition(state: GraphState) -> GraphState:
             for u in n.uses:
                 # A use that reads (including an update of a resource) needs a creator.
                 needs_input = u.history or not u.creates
-                if not needs_input or u.resource in creators:
+                if not needs_input or u.resource in creators or u.resource in stored:
                     kept.append(u)
                     continue
                 if u.slot.optional:

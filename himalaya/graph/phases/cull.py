@@ -13,7 +13,7 @@ def cull(state: GraphState) -> GraphState:
     outputs = state.doc.spec.outputs
 
     errors = []
-    produced = {u.resource for n in active for u in n.uses if u.writes}
+    produced = {u.resource for n in active for u in n.uses if u.writes} | state.stored
     for i, out in enumerate(outputs):
         if out not in produced:
             errors.append(state.doc.error(

@@ -1,6 +1,8 @@
 """Phase 5: resources. Each image's kind, size and usage, derived from the declarations.
 
-- imported: owned outside the graph (the swapchain image when presenting);
+- imported: owned outside the graph (the swapchain image when presenting, or a
+  persistent image from the store, up to date: read only);
+- persistent: made here and kept in the store across plans, for this content;
 - temporal: some pass reads its ``.history``: two images, swapped every frame;
 - managed: sized relative to the viewport (directly or through the image its size is a
   fraction of), so recreated on resize;
@@ -36,8 +38,10 @@ def resources(state: GraphState) -> GraphState:
             flags = {IMAGE_USAGE_FLAGS[u.slot.usage] for _, u in uses} | {"TRANSFER_SRC"}
             if temporal:
                 flags.add("TRANSFER_DST")  # history is cleared before its first frame
-            if name == presented:
+            if name == presented or decl.store == "stored":
                 kind = "imported"
+            elif decl.store == "persistent":
+                kind = "persistent"
             elif temporal:
                 kind = "temporal"
             elif ext.viewport_relative:
@@ -47,7 +51,7 @@ def resources(state: GraphState) -> GraphState:
             out[name] = Resource(
                 name, "image", kind, img.format, img.size.describe(), ext.width, ext.height,
                 img.samples, ext.layers, ext.mips, 0, tuple(sorted(flags)), None, writers,
-                readers, cube=img.cube, lifetime=lifetime,
+                readers, cube=img.cube, lifetime=lifetime, store=decl.store, key=decl.key,
             )
         else:
             buf = decl.buffer

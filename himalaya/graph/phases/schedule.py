@@ -137,6 +137,7 @@ def _assign_queues(
     file asks for it or (``auto``) the level also has graphics work to overlap with."""
     use_async = state.options.async_compute and bool(state.settings.get("async_compute", True))
     presented = state.doc.spec.outputs[0] if state.options.present else None
+    stored_or_kept = {name for name, d in state.decls.items() if d.store}
     queues: dict[str, str] = {}
     for level in levels:
         has_graphics = any(nodes[p].kind != "compute" for p in level)
@@ -146,8 +147,10 @@ def _assign_queues(
                 use_async
                 and n.kind == "compute"
                 and (n.queue_pref == "async_compute" or (n.queue_pref == "auto" and has_graphics))
-                # the swapchain image is acquired and presented on the graphics queue
-                and not any(u.resource == presented for u in n.uses)
+                # the swapchain image is acquired and presented on the graphics queue, and
+                # persistent images are handed over at the end of the frame there
+                and not any(u.resource == presented or u.resource in stored_or_kept
+                            for u in n.uses)
             )
             queues[p] = "async_compute" if on_async else "graphics"
     return queues

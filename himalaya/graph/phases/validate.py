@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import difflib
+import hashlib
+import json
 from dataclasses import replace
+from typing import Any
 
 from pydantic import ValidationError
 
@@ -122,7 +125,8 @@ def validate(
 
     if errors:
         raise GraphErrors(errors)
-    decls = _declare_resources(doc, nodes, errors)
+    decls = _declare_resources(doc, nodes, errors, options)
+    _declare_persistent(doc, nodes, decls, settings, options, errors)
     extents = _extents(doc, decls, options.viewport, errors)
     nodes = [_with_subranges(doc, n, decls, extents, errors) for n in nodes]
     for n in nodes:
@@ -161,6 +165,50 @@ def _check_same_resource_twice(
                 f"slots '{other.slot.name}' and '{u.slot.name}'; write a new resource, "
                 "another subresource, or use one read-write slot"))
             break
+
+
+def persistent_key(
+    name: str, image: ImageDesc, settings: dict[str, Any], key: list[str], nodes: list[Node]
+) -> str:
+    """What a persistent image's content depends on: its description, the settings the
+    file names and every parameter of the passes that write it."""
+    h = hashlib.blake2b(digest_size=12)
+    parts: list[Any] = [name, repr(image), [(k, settings.get(k)) for k in key]]
+    for n in nodes:
+        if any(u.resource == name and u.writes for u in n.uses):
+            parts.append((n.name, n.type_name, n.params.model_dump(mode="json")))
+    h.update(json.dumps(parts, sort_keys=True, default=str).encode())
+    return h.hexdigest()
+
+
+def _declare_persistent(
+    doc: PipelineDoc, nodes: list[Node], decls: dict[str, ResourceDecl],
+    settings: dict[str, Any], options: CompileOptions, errors: list[GraphError],
+) -> None:
+    for rname, spec in doc.spec.persistent.items():
+        loc: tuple[str | int, ...] = ("persistent", rname)
+        decl = decls.get(rname)
+        if rname in doc.spec.imports:
+            errors.append(doc.error(loc, f"'{rname}' is both imported and made here"))
+            continue
+        if decl is None:
+            errors.append(doc.error(loc, f"persistent '{rname}' is not written by any pass; "
+                                    "to read one another pipeline made, list it under "
+                                    "imports:"))
+            continue
+        if decl.image is None:
+            errors.append(doc.error(loc, f"persistent '{rname}' is a buffer: persistent "
+                                    "resources are images"))
+            continue
+        unknown = [k for k in spec.key if k not in settings]
+        if unknown:
+            errors.append(doc.error((*loc, "key"), f"unknown setting '{unknown[0]}' in the "
+                                    f"key (settings: {', '.join(settings) or 'none'})"))
+            continue
+        key = persistent_key(rname, decl.image, settings, spec.key, nodes)
+        stored = options.stored.get(rname)
+        up_to_date = stored is not None and stored.key == key
+        decls[rname] = replace(decl, store="stored" if up_to_date else "persistent", key=key)
 
 
 def _extents(
@@ -281,7 +329,7 @@ def _apply_overrides(desc: ImageDesc, o: ResourceSpec) -> ImageDesc:
 
 
 def _declare_resources(
-    doc: PipelineDoc, nodes: list[Node], errors: list[GraphError]
+    doc: PipelineDoc, nodes: list[Node], errors: list[GraphError], options: CompileOptions
 ) -> dict[str, ResourceDecl]:
     by_resource: dict[str, list[Use]] = {}
     for n in nodes:
@@ -292,7 +340,26 @@ def _declare_resources(
             errors.append(doc.error(("resources", rname), f"no pass uses resource '{rname}'"))
 
     decls: dict[str, ResourceDecl] = {}
+    for i, rname in enumerate(doc.spec.imports):
+        loc: tuple[str | int, ...] = ("imports", i)
+        stored = options.stored.get(rname)
+        uses = by_resource.get(rname, [])
+        if stored is None:
+            have = ", ".join(sorted(options.stored)) or "nothing yet"
+            errors.append(doc.error(loc, f"imports '{rname}', which no pipeline has made yet "
+                                    f"(the persistent store holds {have}): run the pipeline "
+                                    f"that makes it first"))
+            continue
+        for u in uses:
+            if u.writes:
+                errors.append(doc.error(u.loc, f"'{rname}' is imported: pass "
+                                        f"'{u.pass_name}' may read it, not write it"))
+        decls[rname] = ResourceDecl(rname, "image", stored.image, None, "", "stored", stored.key)
+        for u in uses:
+            _check_use(doc, decls[rname], u, uses, errors)
     for rname, uses in by_resource.items():
+        if rname in decls or rname in doc.spec.imports:
+            continue
         writers = [u for u in uses if u.writes]
         if not writers:
             u = uses[0]

@@ -1,0 +1,115 @@
+"""Persistent and imported images: what the compiler makes of the store's contents (kinds,
+culled writers, the content key, the barriers at the frame's edges) and the errors."""
+
+from __future__ import annotations
+
+from himalaya.graph.slots import ImageDesc, Size
+from himalaya.graph.state import StoredImage
+
+from .helpers import compile_yaml
+from .test_errors import assert_error, error_of
+
+CS = "COMPUTE_SHADER"
+W = "SHADER_STORAGE_WRITE"
+RO = "SHADER_READ_ONLY_OPTIMAL"
+
+MAKE = """
+    pipeline: make
+    settings: {env: a}
+    persistent:
+      kept: {key: [env]}
+    passes:
+      a: {type: gen, writes: {out: kept}}
+      b: {type: filter, reads: {src: kept}, writes: {out: y}}
+    outputs: [y]
+"""
+
+
+def brief(plan, resource):
+    return [(b.before, b.src_stage, b.dst_stage, b.src_access, b.dst_access, b.old_layout,
+             b.new_layout) for b in plan.barriers if b.resource == resource]
+
+
+def test_making_a_persistent_image():
+    plan = compile_yaml(MAKE)
+    r = plan.resource("kept")
+    assert (r.kind, r.store) == ("persistent", "persistent") and r.key
+    assert brief(plan, "kept") == [
+        # whatever came before in the store's layout; the writer starts it afresh
+        ("a", "ALL_COMMANDS", CS, "NONE", W, "UNDEFINED", "GENERAL"),
+        ("b", CS, CS, W, "SHADER_SAMPLED_READ", "GENERAL", RO),
+    ]  # and it ends the frame in the store's layout: no barrier back is needed
+
+
+def test_an_up_to_date_image_culls_its_writers():
+    made = compile_yaml(MAKE)
+    r = made.resource("kept")
+    stored = {"kept": StoredImage(ImageDesc("rgba16f", Size.absolute(r.width, r.height)),
+                                  r.key)}
+    plan = compile_yaml(MAKE, stored=stored)
+    assert plan.resource("kept").kind == "imported"
+    culled = {c.name: c.reason for c in plan.culled}
+    assert culled == {"a": "persistent 'kept' is up to date (made before for this content)"}
+    assert brief(plan, "kept") == []  # read where it rests, nothing pending
+    # another content (a setting of the key, a parameter of a writer) makes it again
+    other = compile_yaml(MAKE, stored=stored, settings={"env": "b"})
+    assert other.resource("kept").kind == "persistent"
+    changed = compile_yaml(MAKE, stored=stored, overrides={"a": {"strength": 2.0}})
+    assert changed.resource("kept").key != r.key
+
+
+def test_importing_by_name_and_a_read_in_another_layout():
+    stored = {"kept": StoredImage(ImageDesc("rgba16f", Size.absolute(16, 16)), "k")}
+    plan = compile_yaml("""
+        pipeline: read
+        imports: [kept]
+        passes:
+          b: {type: load_filter, reads: {src: kept}, writes: {out: y}}
+        outputs: [y]
+    """, stored=stored)
+    r = plan.resource("kept")
+    assert (r.kind, r.width, r.height) == ("imported", 16, 16)
+    assert brief(plan, "kept") == [
+        ("b", "NONE", CS, "NONE", "SHADER_STORAGE_READ", RO, "GENERAL"),
+        # handed back to the store's layout at the end of the frame
+        (None, CS, "ALL_COMMANDS", "NONE", "SHADER_SAMPLED_READ", "GENERAL", RO),
+    ]
+
+
+def test_persistent_errors():
+    err = error_of("""
+        pipeline: bad
+        persistent:
+          nothing: {}
+        passes:
+          a: {type: gen, writes: {out: x}}
+        outputs: [x]
+    """)
+    assert_error(err, 4, "persistent.nothing", "not written by any pass")
+    err = error_of("""
+        pipeline: bad
+        persistent:
+          x: {key: [missing]}
+        passes:
+          a: {type: gen, writes: {out: x}}
+        outputs: [x]
+    """)
+    assert_error(err, 4, "persistent.x.key", "unknown setting 'missing'")
+    err = error_of("""
+        pipeline: bad
+        imports: [kept]
+        passes:
+          b: {type: filter, reads: {src: kept}, writes: {out: y}}
+        outputs: [y]
+    """)
+    assert_error(err, 3, "imports[0]", "no pipeline has made yet")
+    assert "never written" not in str(err)
+    stored = {"kept": StoredImage(ImageDesc("rgba16f", Size.absolute(16, 16)), "k")}
+    err = error_of("""
+        pipeline: bad
+        imports: [kept]
+        passes:
+          b: {type: update, writes: {target: kept}}
+        outputs: [kept]
+    """, stored=stored)
+    assert_error(err, 5, "passes.b.writes.target", "'kept' is imported")
