@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from typing import TYPE_CHECKING
 
 from himalaya.app.errors import UsageError
@@ -58,8 +59,11 @@ def run(args: argparse.Namespace) -> int:
     if frames < 1:
         raise UsageError("--frames/--spp must be at least 1")
     exr = args.output.lower().endswith(".exr")
+    from himalaya.graph.executor import Job
+
     with open_renderer(args) as r:
-        r.executor.render(frames)
+        # a job: a progress bar on a terminal, and persistent images made once it is done
+        r.executor.run(Job(frames, name="render"), progress=sys.stderr.isatty())
         notes = r.path_tracing_notes(frames)
         if args.denoise:
             image = r.denoised(exr)

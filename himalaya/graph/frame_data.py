@@ -52,7 +52,7 @@ _FIELDS: list[tuple[str, object, int]] = [
     ("sun_light", "<u4", 740),  # index + 1 of the sun in the light buffer; 0: no sun
     # frames of valid history behind this one: 0 after a build, a resize or invalidation
     ("history_valid_frames", "<u4", 744),
-    ("pad", "<u4", 748),
+    ("iteration", "<u4", 748),  # a job's iteration index (tile, probe, sample); 0 else
     ("prev_view_proj", ("<f4", (4, 4)), 752),  # last frame's view_proj, for reprojection
     # xy: this frame's sub-pixel offset in pixels (Halton 2, 3 in [-0.5, 0.5)), zw: the
     # same in NDC; zero unless the pipeline's settings ask for jitter

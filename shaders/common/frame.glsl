@@ -39,7 +39,7 @@ layout(set = 0, binding = 0, std140) uniform GlobalUBO {
     // Frames of valid history behind this one: 0 after a build, a resize or an explicit
     // invalidation, but not when the camera moves (temporal filters reproject).
     uint history_valid_frames;
-    uint pad0;
+    uint iteration;  // a job's iteration index (a tile, a probe, a sample); 0 outside jobs
     mat4 prev_view_proj;  // the previous frame's view_proj
     // xy: the sub-pixel offset of this frame in pixels (Halton 2, 3, in [-0.5, 0.5)),
     // zw: the same in NDC; zero unless the pipeline's settings ask for jitter

@@ -39,7 +39,7 @@ void main() {
     o.v[k++] = g_frame.exposure;
     o.v[k++] = float(g_frame.sun_light);
     o.v[k++] = float(g_frame.history_valid_frames);
-    o.v[k++] = float(g_frame.pad0);
+    o.v[k++] = float(g_frame.iteration);
     for (int c = 0; c < 4; ++c) for (int r = 0; r < 4; ++r) o.v[k++] = g_frame.prev_view_proj[c][r];
     for (int i = 0; i < 4; ++i) o.v[k++] = g_frame.jitter[i];
 }

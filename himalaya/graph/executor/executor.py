@@ -20,6 +20,7 @@ import numpy as np
 
 from himalaya.graph.compiler import PlanCache
 from himalaya.graph.errors import GraphError
+from himalaya.graph.executor.jobs import Job, JobRun
 from himalaya.graph.executor.pass_context import Recording, Setup
 from himalaya.graph.executor.physical import PhysicalResources
 from himalaya.graph.executor.prepared import (
@@ -193,6 +194,28 @@ class Executor:
         self.total_frames += 1
         if self._making and not self._in_job:
             self.finish_persistent()
+
+    def start(self, job: Job) -> JobRun:
+        """Begin ``job``: step it from a loop of your own (see himalaya.graph.executor.jobs)."""
+        return JobRun(self, job)
+
+    def run(self, job: Job, *, progress: bool = True) -> JobRun:
+        """Run ``job`` to the end, with a progress bar (iterations per second, ETA) on
+        stderr unless ``progress`` is off; sinks are written as iterations finish."""
+        from tqdm import tqdm
+
+        run = self.start(job)
+        with tqdm(total=job.iterations, desc=job.name, unit="it", disable=not progress,
+                  leave=False) as bar:
+            try:
+                while run.step():
+                    bar.update(1)
+                bar.update(job.iterations - bar.n)
+                run.finish()
+            except BaseException:
+                run.cancel()
+                raise
+        return run
 
     def finish_persistent(self) -> None:
         """The persistent images this plan makes are made: once the frame is done, the

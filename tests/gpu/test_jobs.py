@@ -1,0 +1,70 @@
+"""Jobs: a pipeline run for N iterations with its index in the GlobalUBO, sinks written
+after their iteration's fence (never waited for before the next submission), progress,
+and persistent images marked made only when the job is done."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from himalaya.graph.executor import Executor, Job, Sink
+from himalaya.graph.executor.store import PersistentStore
+from himalaya.graph.state import CompileOptions
+
+from .test_examples import noise
+
+pytestmark = pytest.mark.gpu
+EXAMPLES = Path(__file__).resolve().parents[2] / "pipelines" / "examples"
+
+
+def test_sinks_get_each_asked_iteration(vk_ctx):
+    got: dict[int, np.ndarray] = {}
+    w, h = 32, 24
+    job = Job(5, sinks=(Sink(("accum",), lambda i, images: got.__setitem__(i, images["accum"]),
+                             every=2),), name="mean")
+    with Executor(vk_ctx, EXAMPLES / "temporal.yaml", CompileOptions(viewport=(w, h))) as ex:
+        run = ex.start(job)
+        assert run.deliveries == 3 and run.progress() == 0.0
+        iterations = []
+        while run.step():
+            iterations.append(int(ex.frame_data["iteration"]))
+        iterations.append(int(ex.frame_data["iteration"]))
+        assert run.progress() == 1.0
+        run.finish()
+        assert run.done() and run.written == 3
+    assert iterations == [0, 1, 2, 3, 4]
+    assert sorted(got) == [1, 3, 4]  # every 2nd iteration, and the last
+    for i, image in got.items():
+        expected = np.mean([noise(w, h, f) for f in range(i + 1)], axis=0)
+        np.testing.assert_allclose(image[..., 0], expected, atol=3e-3, err_msg=f"iteration {i}")
+
+
+def test_a_job_makes_persistent_images_when_done(vk_ctx):
+    store = PersistentStore(vk_ctx)
+    try:
+        opts = CompileOptions(viewport=(32, 32))
+        with Executor(vk_ctx, EXAMPLES / "persistent.yaml", opts, store=store) as ex:
+            run = ex.start(Job(3))
+            run.step()
+            run.step()
+            # within the job the writer keeps running
+            assert ex.plan.resource("baked").kind == "persistent"
+            run.finish()
+            assert ex.plan.resource("baked").kind == "imported"
+            assert "baked" in store.stored()
+    finally:
+        store.destroy()
+
+
+def test_run_with_progress_and_a_failing_sink(vk_ctx):
+    def broken(i, images):
+        raise RuntimeError("disk full")
+
+    with Executor(vk_ctx, EXAMPLES / "fan_in.yaml", CompileOptions(viewport=(16, 16))) as ex:
+        run = ex.run(Job(2, sinks=(Sink(("ldr",), lambda i, im: None),)), progress=False)
+        assert run.done() and run.written == 1
+        with pytest.raises(RuntimeError, match="disk full"):
+            ex.run(Job(2, sinks=(Sink(("ldr",), broken),)), progress=False)
+        ex.render_frame()  # the executor is still usable
