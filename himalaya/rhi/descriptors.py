@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any
 
 from himalaya.rhi import vk
 from himalaya.rhi.bindless import BindlessTable
+from himalaya.rhi.frame_bindings import SET0
 from himalaya.rhi.handles import BufferHandle
 from himalaya.rhi.push_descriptors import (
     KIND_TO_TYPE,
@@ -28,12 +29,12 @@ if TYPE_CHECKING:
 GLOBAL_SET = 0
 BINDLESS_SET = 1  # set 2 is a pass's own: PASS_SET (push_descriptors.py)
 
-GLOBAL_UBO_BINDING = 0
-# 1 lights, 2 materials, 3 instances, 4 draws, 5 ray-tracing geometry info,
-# 7 environment sampling table, 8 emissive triangles (shaders/common/scene.glsl, pt/)
-GLOBAL_STORAGE_BINDINGS = (1, 2, 3, 4, 5, 7, 8)
+# set 0's numbers are named once, in himalaya.rhi.frame_bindings.SET0
+GLOBAL_UBO_BINDING = SET0["frame"][0]
+GLOBAL_STORAGE_BINDINGS = tuple(b for b, kind in SET0.values() if kind == "storage_buffer")
 # the scene's TLAS, present when the device ray traces
-GLOBAL_TLAS_BINDING = 6
+GLOBAL_TLAS_BINDING = SET0["tlas"][0]
+GLOBAL_BINDING_COUNT = 1 + max(b for b, _ in SET0.values())
 
 BINDLESS_TEXTURES = 4096
 BINDLESS_CUBEMAPS = 256
@@ -125,14 +126,14 @@ class Descriptors:
         # storage buffer, so the numbering stays the same on every device
         global_types = [vk.VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER] + [
             tlas if (b == GLOBAL_TLAS_BINDING and ctx.caps.ray_tracing) else storage
-            for b in range(1, 9)
+            for b in range(1, GLOBAL_BINDING_COUNT)
         ]
         self.global_layout = _set_layout(
             device, global_types, [1] * len(global_types), 0, [partially] * len(global_types)
         )
         sizes = {
             vk.VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER: frames_in_flight,
-            storage: frames_in_flight * 8,
+            storage: frames_in_flight * (GLOBAL_BINDING_COUNT - 1),
         }
         if ctx.caps.ray_tracing:
             sizes[tlas] = frames_in_flight
@@ -173,6 +174,8 @@ class Descriptors:
             vk.ffi.new("VkDescriptorSet[2]", [g, self.bindless_set]) for g in self.global_sets
         ]
 
+        # (frame, binding) -> the VkBuffer set 0 points at: what FrameBindings checks
+        self.global_bound: dict[tuple[int, int], Any] = {}
         self._buffer_info = vk.ffi.new("VkDescriptorBufferInfo*")
         self._global_write = vk.ffi.new("VkWriteDescriptorSet*")
         self._global_write.sType = vk.VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET
@@ -197,6 +200,7 @@ class Descriptors:
         if binding != GLOBAL_UBO_BINDING and binding not in GLOBAL_STORAGE_BINDINGS:
             raise ValueError(f"set 0 has bindings 0-{GLOBAL_STORAGE_BINDINGS[-1]}, not {binding}")
         buf = self.ctx.resources.buffer(buffer) if isinstance(buffer, BufferHandle) else buffer
+        self.global_bound[(frame, binding)] = buf.vk
         self._buffer_info.buffer = buf.vk
         self._buffer_info.offset = offset
         self._buffer_info.range = vk.VK_WHOLE_SIZE if size is None else size

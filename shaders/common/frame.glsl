@@ -2,9 +2,11 @@
 #ifndef HIMALAYA_FRAME_GLSL
 #define HIMALAYA_FRAME_GLSL
 
+#include "set0.glsl"
+
 #define MAX_CASCADES 4
 
-layout(set = 0, binding = 0, std140) uniform GlobalUBO {
+layout(set = 0, binding = SET0_FRAME, std140) uniform GlobalUBO {
     mat4 view;
     mat4 proj;
     mat4 view_proj;

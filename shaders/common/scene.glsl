@@ -3,6 +3,8 @@
 #ifndef HIMALAYA_SCENE_GLSL
 #define HIMALAYA_SCENE_GLSL
 
+#include "set0.glsl"
+
 #define SLOT_BASE_COLOR 0
 #define SLOT_METALLIC_ROUGHNESS 1
 #define SLOT_NORMAL 2
@@ -54,7 +56,7 @@ struct Light {
     vec4 cone;
 };
 
-layout(set = 0, binding = 1, std430) readonly buffer LightBuffer { Light lights[]; };
+layout(set = 0, binding = SET0_LIGHTS, std430) readonly buffer LightBuffer { Light lights[]; };
 
 // punctual_irradiance of one of the scene's lights
 vec3 light_irradiance(Light l, vec3 P, out vec3 L, out float dist) {
@@ -62,9 +64,9 @@ vec3 light_irradiance(Light l, vec3 P, out vec3 L, out float dist) {
                                l.position_range.w, l.direction_type.xyz, l.cone.xy,
                                l.color_intensity.rgb, P, L, dist);
 }
-layout(set = 0, binding = 2, std430) readonly buffer MaterialBuffer { Material materials[]; };
-layout(set = 0, binding = 3, std430) readonly buffer InstanceBuffer { Instance instances[]; };
-layout(set = 0, binding = 4, std430) readonly buffer DrawBuffer { Draw draws[]; };
+layout(set = 0, binding = SET0_MATERIALS, std430) readonly buffer MaterialBuffer { Material materials[]; };
+layout(set = 0, binding = SET0_INSTANCES, std430) readonly buffer InstanceBuffer { Instance instances[]; };
+layout(set = 0, binding = SET0_DRAWS, std430) readonly buffer DrawBuffer { Draw draws[]; };
 
 layout(set = 1, binding = 0) uniform sampler2D bindless_textures[];
 layout(set = 1, binding = 1) uniform samplerCube bindless_cubemaps[];

@@ -3,7 +3,8 @@
 #extension GL_EXT_ray_tracing : require
 #extension GL_EXT_nonuniform_qualifier : require
 #define RT_GEOMETRY_SET 0
-#define RT_GEOMETRY_BINDING 5
+#include "set0.glsl"
+#define RT_GEOMETRY_BINDING SET0_GEOMETRY_INFO
 #include "rt_scene.glsl"
 #define MATERIAL_LOD0
 #include "material.glsl"

@@ -3,12 +3,14 @@
 #ifndef HIMALAYA_PT_LIGHTS_GLSL
 #define HIMALAYA_PT_LIGHTS_GLSL
 
+#include "set0.glsl"
+
 #include "frame.glsl"
 #include "pt_common.glsl"
 #include "scene.glsl"
 
 // header, then marginal CDF (height + 1), then the conditional CDFs (height x (width + 1))
-layout(set = 0, binding = 7, std430) readonly buffer EnvTable {
+layout(set = 0, binding = SET0_ENV_TABLE, std430) readonly buffer EnvTable {
     uint width;
     uint height;
     float pdf_scale;  // pdf(w) = luminance(texel) * pdf_scale; 0 for a black environment
@@ -17,7 +19,7 @@ layout(set = 0, binding = 7, std430) readonly buffer EnvTable {
 } env_table;
 
 // header, then the power CDF (count + 1), then per triangle v0, v1, v2, radiance (vec4s)
-layout(set = 0, binding = 8, std430) readonly buffer Emitters {
+layout(set = 0, binding = SET0_EMITTERS, std430) readonly buffer Emitters {
     uint count;
     float total_power;
     uint cdf_offset;

@@ -55,6 +55,7 @@ from himalaya.rhi import vk
 from himalaya.rhi.bindless import BLACK
 from himalaya.rhi.commands import TimestampPool, upload_buffer
 from himalaya.rhi.context import Context
+from himalaya.rhi.frame_bindings import FrameBindings
 
 log = logging.getLogger(__name__)
 FRAMES_IN_FLIGHT = 2
@@ -109,23 +110,15 @@ class Executor:
         self.total_frames = 0
         self.rebuilds = 0
         self.frame_data = default_frame_data()
-        self._ubo = [
-            ctx.resources.create_buffer(
-                f"GlobalUBO[{i}]", GLOBAL_UBO.itemsize, vk.VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT,
-                "upload")
-            for i in range(FRAMES_IN_FLIGHT)
-        ]
-        self._bind_globals()
+        # set 0 and its GlobalUBO buffers belong to the context (FrameBindings)
+        self._bindings = FrameBindings.of(ctx)
+        self._ubo_views = self._bindings.frame_data(GLOBAL_UBO)
         # what an unwired optional buffer slot reads: zeros (e.g. a light grid of no lights)
         self._default_buffer = ctx.resources.create_buffer(
             "graph.default_buffer", 256,
             vk.VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | vk.VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT
             | vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT, "device")
         upload_buffer(ctx, self._default_buffer, np.zeros(256, np.uint8))
-        self._ubo_views = [
-            ctx.resources.buffer(h).mapped[: GLOBAL_UBO.itemsize].view(GLOBAL_UBO)
-            for h in self._ubo
-        ]
         self._passes: dict[str, Pass] = {}
         self._prepared: list[dict[str, PreparedPass]] = []
         self._phys: PhysicalResources | None = None
@@ -182,6 +175,7 @@ class Executor:
         update = FrameUpdate(fd, self.camera, self.scene, self._plan.viewport)
         for instance in self._passes.values():
             instance.frame_update(update)
+        self._bindings.claim(slot, self)
         self._ubo_views[slot][0] = fd
         sync = None
         if self._dynamic_segments:
@@ -295,16 +289,11 @@ class Executor:
         return (x, y, 2.0 * x / w, 2.0 * y / h)
 
     def activate(self) -> None:
-        """Take the shared per-frame descriptor sets back (another executor, e.g. a
-        pipeline that failed to build in its place, pointed them elsewhere) and record
-        again: a recorded frame is invalid once a set it binds was written."""
+        """Record again after set 0 was written (a scene's buffers bound while this plan
+        was recorded, e.g. by a pipeline that failed to build in its place): a recorded
+        frame is invalid once a set it binds was written."""
         self.wait_idle()
-        self._bind_globals()
         self._record()
-
-    def _bind_globals(self) -> None:
-        for i, h in enumerate(self._ubo):
-            self.ctx.descriptors.write_global(i, 0, h)
 
     def rerecord(self) -> None:
         """Record the replayed command buffers again (pipelines were rebuilt in place,
@@ -385,9 +374,7 @@ class Executor:
 
     def destroy(self) -> None:
         self._teardown()
-        for h in self._ubo:
-            self.ctx.resources.destroy(h)
-        self._ubo = []
+        self._bindings.release(self)
         if self._default_buffer is not None:
             self.ctx.resources.destroy(self._default_buffer)
             self._default_buffer = None

@@ -14,6 +14,7 @@ import numpy as np
 from himalaya.rhi import vk
 from himalaya.rhi.commands import upload_buffer
 from himalaya.rhi.context import Context
+from himalaya.rhi.frame_bindings import FrameBindings
 from himalaya.rhi.handles import BufferHandle
 from himalaya.scene.gpu.build import BUCKETS, SceneArrays, build_arrays
 from himalaya.scene.gpu.layout import TEXTURE_SLOT_INDEX
@@ -22,7 +23,6 @@ from himalaya.scene.scene_data import SceneData
 log = logging.getLogger("himalaya.scene")
 
 # set 0 bindings of the scene buffers (shaders/common/scene.glsl)
-LIGHTS, MATERIALS, INSTANCES, DRAWS = 1, 2, 3, 4
 
 # (scene, texture index, slot) -> bindless index; provided by himalaya.scene.gpu.textures
 TextureBinder = Callable[[Context, SceneData, list[dict[str, int]]], dict[tuple[int, str], int]]
@@ -61,14 +61,14 @@ class GpuScene:
         # static scene: bounds are needed every frame (shadow fitting), computed once
         self.bounds = scene.bounds()
         self.buffers = {
-            LIGHTS: self._upload("scene.lights", arrays.lights, storage),
-            MATERIALS: self._upload("scene.materials", arrays.materials, storage),
-            INSTANCES: self._upload("scene.instances", arrays.instances, storage),
-            DRAWS: self._upload("scene.draws", arrays.draws, storage),
+            "lights": self._upload("scene.lights", arrays.lights, storage),
+            "materials": self._upload("scene.materials", arrays.materials, storage),
+            "instances": self._upload("scene.instances", arrays.instances, storage),
+            "draws": self._upload("scene.draws", arrays.draws, storage),
         }
-        for frame in range(ctx.frames_in_flight):
-            for binding, handle in self.buffers.items():
-                ctx.descriptors.write_global(frame, binding, handle)
+        bindings = FrameBindings.of(ctx)
+        for name, handle in self.buffers.items():
+            bindings.bind(name, handle)
 
     def _upload(self, name: str, data: np.ndarray, usage: int) -> BufferHandle:
         raw = np.ascontiguousarray(data).view(np.uint8).reshape(-1)

@@ -10,11 +10,11 @@ from himalaya.rhi import vk
 from himalaya.rhi.commands import upload_buffer, upload_image
 from himalaya.rhi.context import Context
 from himalaya.rhi.desc import ImageDesc
+from himalaya.rhi.frame_bindings import FrameBindings
 from himalaya.rhi.handles import BufferHandle, ImageHandle
 from himalaya.scene.gpu.accel import SceneAccel
 from himalaya.scene.light_sampling import emitter_table, environment_table
 
-GEOMETRY_INFO_BINDING, ENV_TABLE_BINDING, EMITTERS_BINDING = 5, 7, 8
 STORAGE = vk.VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT
 
 
@@ -37,11 +37,11 @@ class PtScene:
         emitters = self._upload("pt.emitters", np.concatenate([header.view(np.uint8),
                                                                payload.view(np.uint8)]))
         env = self._upload("pt.environment", env_data)
-        for frame in range(ctx.frames_in_flight):
-            ctx.descriptors.write_global(frame, GEOMETRY_INFO_BINDING, self.accel.geometry_info)
-            ctx.descriptors.write_global_tlas(frame, self.accel.tlas)
-            ctx.descriptors.write_global(frame, ENV_TABLE_BINDING, env)
-            ctx.descriptors.write_global(frame, EMITTERS_BINDING, emitters)
+        bindings = FrameBindings.of(ctx)
+        bindings.bind("geometry_info", self.accel.geometry_info)
+        bindings.bind_tlas(self.accel.tlas)
+        bindings.bind("env_table", env)
+        bindings.bind("emitters", emitters)
 
     def _environment(self, equirect: np.ndarray | None) -> np.ndarray:
         if equirect is None:
