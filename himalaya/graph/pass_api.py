@@ -71,6 +71,9 @@ class Pass:
     # display transform reads) and "display" (its result); "radiance", "albedo" and
     # "normal" (an accumulating renderer's mean radiance and first-hit AOVs).
     roles: ClassVar[Mapping[str, str]] = {}
+    # The non-structural Params reach the shaders as a std140 block (himalaya.graph.
+    # uniforms), bound after the slots as "params": a change rewrites it, no re-record.
+    uniform_params: ClassVar[bool] = False
     Params: ClassVar[type[PassParams]] = PassParams
 
     def __init__(self, name: str, params: PassParams, settings: Mapping[str, Any]) -> None:

@@ -5,6 +5,9 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+# the set-2 binding after the slots of a pass with uniform_params: its Params block
+PARAMS_SLOT = "params"
+
 
 @dataclass(frozen=True)
 class PlannedSlot:

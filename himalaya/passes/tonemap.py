@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import functools
-import struct
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any, Literal
 
@@ -44,6 +43,7 @@ def display(radiance: np.ndarray, exposure_scale: float, operator: str = "aces")
 class Tonemap(Pass):
     kind = "compute"
     roles = {"display_input": "color", "display": "ldr"}
+    uniform_params = True
 
     class Params(PassParams):
         exposure: float = knob(0.0, "exposure compensation", unit="EV", ge=-16.0, le=16.0)
@@ -71,13 +71,8 @@ class Tonemap(Pass):
                                  operator=params.operator)
 
     def setup(self, setup: PassSetup) -> None:
-        self.pipeline = setup.compute("passes/tonemap.comp", push_constant_size=12)
+        self.pipeline = setup.compute("passes/tonemap.comp")
 
     def record(self, rec: PassRecording) -> None:
-        p = self.params
-        assert isinstance(p, Tonemap.Params)
         rec.bind(self.pipeline)
-        op = 0 if p.operator == "aces" else 1
-        rec.push_constants(self.pipeline, struct.pack("<fII", 2.0 ** p.exposure, op,
-                                                      int(p.metered)))
         rec.dispatch_image("ldr", local=(8, 8))

@@ -4,11 +4,7 @@ layout(local_size_x = 8, local_size_y = 8) in;
 layout(set = 2, binding = 0) uniform sampler2D u_a;
 layout(set = 2, binding = 1) uniform sampler2D u_b;
 layout(set = 2, binding = 2, rgba16f) uniform writeonly image2D u_out;
-
-layout(push_constant) uniform Push {
-    float weight_a;
-    float weight_b;
-} pc;
+#include "params/blend.glsl"
 
 void main() {
     ivec2 p = ivec2(gl_GlobalInvocationID.xy);
@@ -18,5 +14,5 @@ void main() {
     vec2 uv = (vec2(p) + 0.5) / vec2(size);
     vec4 a = textureLod(u_a, uv, 0.0);
     vec4 b = textureLod(u_b, uv, 0.0);
-    imageStore(u_out, p, a * pc.weight_a + b * pc.weight_b);
+    imageStore(u_out, p, a * u_params.weight_a + b * u_params.weight_b);
 }

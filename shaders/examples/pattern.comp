@@ -9,26 +9,21 @@ layout(local_size_x = 8, local_size_y = 8) in;
 #endif
 layout(set = 2, binding = 0, OUT_FORMAT) uniform writeonly image2D u_out;
 
-layout(push_constant) uniform Push {
-    vec4 color_a;
-    vec4 color_b;
-    uint kind;     // 0 gradient, 1 checker, 2 noise
-    uint cell;     // checker cell size in pixels
-    uint seed;
-} pc;
+#include "params/pattern.glsl"
 
 void main() {
     ivec2 p = ivec2(gl_GlobalInvocationID.xy);
     ivec2 size = imageSize(u_out);
     if (any(greaterThanEqual(p, size))) return;
     float t;
-    if (pc.kind == 0u) {
+    uint cell = uint(u_params.cell);
+    if (u_params.kind == PATTERN_KIND_GRADIENT) {
         t = (float(p.x) + 0.5) / float(size.x);
-    } else if (pc.kind == 1u) {
-        t = float(((uint(p.x) / pc.cell) + (uint(p.y) / pc.cell)) & 1u);
+    } else if (u_params.kind == PATTERN_KIND_CHECKER) {
+        t = float(((uint(p.x) / cell) + (uint(p.y) / cell)) & 1u);
     } else {
-        uint h = pcg_hash(uint(p.x) + uint(size.x) * (uint(p.y) + uint(size.y) * (g_frame.frame + pc.seed)));
+        uint h = pcg_hash(uint(p.x) + uint(size.x) * (uint(p.y) + uint(size.y) * (g_frame.frame + uint(u_params.seed))));
         t = float(h >> 8) * (1.0 / 16777216.0);
     }
-    imageStore(u_out, p, mix(pc.color_a, pc.color_b, t));
+    imageStore(u_out, p, mix(u_params.color_a, u_params.color_b, t));
 }

@@ -6,9 +6,7 @@ layout(local_size_x = 8, local_size_y = 8) in;
 layout(set = 2, binding = 0) uniform sampler2D u_src;
 layout(set = 2, binding = 1, rgba16f) uniform writeonly image2D u_dst;
 
-layout(push_constant) uniform Push {
-    uint karis;
-} pc;
+#include "params/downsample.glsl"
 
 void main() {
     ivec2 p = ivec2(gl_GlobalInvocationID.xy);
@@ -16,5 +14,5 @@ void main() {
     if (any(greaterThanEqual(p, size))) return;
     vec2 uv = (vec2(p) + 0.5) / vec2(size);
     vec2 texel = 1.0 / vec2(textureSize(u_src, 0));
-    imageStore(u_dst, p, downsample_13(u_src, uv, texel, pc.karis != 0u));
+    imageStore(u_dst, p, downsample_13(u_src, uv, texel, u_params.karis != 0u));
 }

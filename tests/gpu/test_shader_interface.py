@@ -34,7 +34,7 @@ def _bad(type_name: str, slots: list[Slot], push: int = 8) -> None:
             return slots
 
         def setup(self, setup: PassSetup) -> None:
-            self.pipeline = setup.compute("examples/blend.comp", push_constant_size=push)
+            self.pipeline = setup.compute("tests/two_step.comp", push_constant_size=push)
 
         def record(self, rec: PassRecording) -> None:
             rec.bind(self.pipeline)
@@ -43,26 +43,28 @@ def _bad(type_name: str, slots: list[Slot], push: int = 8) -> None:
 
 
 OUT = ImageDesc("rgba16f")
-_bad("kind_mismatch", [storage_write("a", OUT), sampled("b"), storage_write("out", OUT)])
-_bad("too_few", [sampled("a"), sampled("b")])
-_bad("misnamed", [sampled("x"), sampled("b"), storage_write("out", OUT)])
-_bad("small_push", [sampled("a"), sampled("b"), storage_write("out", OUT)], push=4)
+# tests/two_step.comp binds u_src (sampled), u_scratch and u_out (storage), 4 push bytes
+_bad("kind_mismatch", [storage_write("src", OUT), storage_write("scratch", OUT),
+                       storage_write("out", OUT)], push=4)
+_bad("too_few", [sampled("src"), storage_write("scratch", OUT)], push=4)
+_bad("misnamed", [sampled("x"), storage_write("scratch", OUT), storage_write("out", OUT)],
+     push=4)
+_bad("small_push", [sampled("src"), storage_write("scratch", OUT), storage_write("out", OUT)],
+     push=0)
 
 
 def _build(ctx: Any, type_name: str) -> None:
     from himalaya.graph.executor import Executor
 
-    reads = {"a": "p"} if type_name != "kind_mismatch" else {}
-    reads = {**reads, "b": "p"} if type_name != "misnamed" else {"x": "p", "b": "p"}
-    writes = {"out": "o"} if type_name != "too_few" else {}
-    if type_name == "kind_mismatch":
-        writes = {"a": "q", "out": "o"}
+    slots = {s.name: s for s in REG.get(type_name).declare(PassParams(), {})}
+    reads = {n: "p" for n, s in slots.items() if not s.writes}
+    writes = {n: f"w_{n}" for n, s in slots.items() if s.writes}
     text = f"""
 pipeline: bad
 passes:
   p: {{type: pattern, writes: {{out: p}}}}
   bad: {{type: {type_name}, reads: {reads}, writes: {writes}}}
-outputs: [{'o' if writes else 'p'}]
+outputs: [p]
 """
     doc = parse_pipeline(text.replace("'", ""), "bad.yaml")
     with Executor(ctx, doc, CompileOptions(viewport=(8, 8)), registry=REG):
@@ -74,11 +76,12 @@ def test_spirv_cross_is_installed():
 
 
 @pytest.mark.parametrize("type_name, phrases", [
-    ("kind_mismatch", ["blend.comp:4", "'u_a' (sampler2D) is a sampled image",
-                       "slot 'a', a storage image"]),
-    ("too_few", ["blend.comp:6", "'u_out' is set 2 binding 2", "declares 2 bound slot(s): a, b"]),
-    ("misnamed", ["blend.comp:4", "'u_a' is binding 0", "slot 'x': name it u_x"]),
-    ("small_push", ["push-constant block is 8 bytes", "push_constant_size=4"]),
+    ("kind_mismatch", ["two_step.comp:5", "'u_src' (sampler2D) is a sampled image",
+                       "slot 'src', a storage image"]),
+    ("too_few", ["two_step.comp:7", "'u_out' is set 2 binding 2",
+                 "declares 2 bound slot(s): src, scratch"]),
+    ("misnamed", ["two_step.comp:5", "'u_src' is binding 0", "slot 'x': name it u_x"]),
+    ("small_push", ["push-constant block is 4 bytes", "push_constant_size=0"]),
 ])
 def test_interface_mismatch_is_an_error(vk_ctx, type_name, phrases):
     with pytest.raises(GraphError) as info:

@@ -46,11 +46,12 @@ from himalaya.graph.executor.submit import FrameSubmitter
 from himalaya.graph.executor.timings import FrameTimings
 from himalaya.graph.frame_data import GLOBAL_UBO, default_frame_data, jitter_offset, write_camera
 from himalaya.graph.pass_api import Pass
-from himalaya.graph.plan import Plan
+from himalaya.graph.plan import PARAMS_SLOT, Plan
 from himalaya.graph.recording import FrameUpdate
 from himalaya.graph.registry import REGISTRY, PassRegistry
 from himalaya.graph.schema import PipelineDoc, load_pipeline
 from himalaya.graph.state import CompileOptions
+from himalaya.graph.uniforms import block_size, pack
 from himalaya.rhi import vk
 from himalaya.rhi.bindless import BLACK
 from himalaya.rhi.commands import TimestampPool, upload_buffer
@@ -120,6 +121,7 @@ class Executor:
             | vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT, "device")
         upload_buffer(ctx, self._default_buffer, np.zeros(256, np.uint8))
         self._passes: dict[str, Pass] = {}
+        self._params_buffers: dict[str, Any] = {}  # pass -> its uniform Params block
         self._prepared: list[dict[str, PreparedPass]] = []
         self._phys: PhysicalResources | None = None
         self._submitter: FrameSubmitter | None = None
@@ -342,6 +344,12 @@ class Executor:
         # persistent image's content, which decides what the plan must make
         if structural or pass_name not in self._passes or self.doc.spec.persistent:
             self._rebuild(restore=old)
+        elif node.cls.uniform_params:
+            # the block only: the recorded frame reads it where it is
+            self.wait_idle()
+            self._passes[pass_name].set_params(params)
+            self._write_params(pass_name, params)
+            self.reset_accumulation()
         else:
             self.wait_idle()
             instance = self._passes[pass_name]
@@ -431,6 +439,8 @@ class Executor:
             # Passes are rebuilt with the plan: setup is cheap (pipelines are cached) and
             # must see structural parameters and attachment formats afresh.
             instance = node.cls(node.name, params, self._state.settings)
+            if node.cls.uniform_params:
+                self._params_buffer(planned.name, params)
             self._setup(instance, planned, slots)
             passes[planned.name] = instance
             if planned.name in dynamic:
@@ -439,7 +449,8 @@ class Executor:
                 self._prepared[parity][planned.name] = prepare_pass(
                     ctx, planned, slots, self._phys, parity, default,
                     ctx.resources.buffer(self._default_buffer),
-                    manual_rendering=node.cls.manual_rendering)
+                    manual_rendering=node.cls.manual_rendering,
+                    params_buffer=self._params_object(planned.name))
         self._passes = passes
         self._order = {p.name: p.order for p in plan.passes}  # timestamp query slots
         self._batches = {}
@@ -457,6 +468,24 @@ class Executor:
         log.info("built plan %s: %d passes, %d barriers, %d resources", plan.pipeline,
                  len(plan.passes), len(plan.barriers), len(plan.resources))
 
+    def _params_buffer(self, pass_name: str, params: Any) -> Any:
+        handle = self.ctx.resources.create_buffer(
+            f"{pass_name}.params", block_size(type(params)),
+            vk.VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, "upload")
+        self._params_buffers[pass_name] = handle
+        self._write_params(pass_name, params)
+        return handle
+
+    def _write_params(self, pass_name: str, params: Any) -> None:
+        data = pack(params)
+        mapped = self.ctx.resources.buffer(self._params_buffers[pass_name]).mapped
+        assert mapped is not None
+        mapped[: len(data)] = np.frombuffer(data, np.uint8)
+
+    def _params_object(self, pass_name: str) -> Any:
+        handle = self._params_buffers.get(pass_name)
+        return self.ctx.resources.buffer(handle) if handle is not None else None
+
     def _check_device_limits(self, plan: Plan) -> None:
         supported = self.ctx.caps.msaa_sample_counts
         for r in plan.resources:
@@ -470,10 +499,12 @@ class Executor:
         colors, depth, samples = attachment_formats(planned, slots, self._plan)
         wired = frozenset(s.slot for s in planned.slots if s.resource is not None)
         slot_names = tuple(s.slot for s in planned.slots if s.descriptor)
+        params_binding = next((s.binding for s in planned.slots
+                               if s.slot == PARAMS_SLOT and s.resource is None), None)
         instance.setup(Setup(self.ctx, push_kinds(planned), colors, depth, samples,
                              wired=wired, scene=self.scene, settings=self._state.settings,
                              pass_name=planned.name, pass_type=planned.type,
-                             slot_names=slot_names))
+                             slot_names=slot_names, params_binding=params_binding))
 
     def _record(self) -> None:
         """Record every segment that is replayed (dynamic ones are recorded per frame)."""
@@ -526,7 +557,8 @@ class Executor:
                         self.ctx, self._plan.pass_(name), {s.name: s for s in node.slots},
                         self._phys, slot, default,
                         self.ctx.resources.buffer(self._default_buffer),
-                        manual_rendering=node.cls.manual_rendering)
+                        manual_rendering=node.cls.manual_rendering,
+                        params_buffer=self._params_object(name))
             batches = {(*k, slot): barrier_batch(self.ctx, items, self._phys, slot)
                        for k, items in barrier_groups(self._plan, dynamic=True).items()}
             self._dynamic_cache[key] = (prepared, batches)
@@ -576,4 +608,7 @@ class Executor:
         if self._phys is not None:
             self._phys.destroy()
             self._phys = None
+        for handle in self._params_buffers.values():
+            self.ctx.resources.destroy(handle)
+        self._params_buffers = {}
 

@@ -32,8 +32,11 @@ class Setup:
         pass_name: str = "",
         pass_type: str = "",
         slot_names: tuple[str, ...] = (),
+        params_binding: int | None = None,
     ) -> None:
         self._ctx = ctx
+        # where the uniform Params block is bound, for the shaders' PARAMS_BINDING
+        self._params_binding = params_binding
         self._pass = (pass_name, pass_type)
         # the slot of each set-2 binding, for the interface check (none: not checked)
         self._slot_names = slot_names
@@ -53,6 +56,11 @@ class Setup:
         """False for an optional slot the pipeline file left unconnected."""
         return slot in self._wired
 
+    def _defines(self, defines: dict[str, str] | None) -> dict[str, str] | None:
+        if self._params_binding is None:
+            return defines
+        return {**(defines or {}), "PARAMS_BINDING": str(self._params_binding)}
+
     def _check(self, stages: list[tuple[str, str]], defines: dict[str, str] | None,
                push_constant_size: int) -> None:
         """Match the shaders' set-2 bindings and push constants to the pass's slots."""
@@ -70,6 +78,7 @@ class Setup:
     def compute(
         self, shader: str, *, defines: dict[str, str] | None = None, push_constant_size: int = 0
     ) -> Pipeline:
+        defines = self._defines(defines)
         # checked before the driver sees a layout the shader does not fit
         self._check([(shader, "compute")], defines, push_constant_size)
         return self._ctx.pipelines.compute(
@@ -87,6 +96,7 @@ class Setup:
         desc.setdefault("depth_test", self.depth_format is not None)
         desc.setdefault("depth_write", self.depth_format is not None)
         desc.setdefault("color_formats", self.color_formats)
+        defines = self._defines(defines)
         stages = [(vert, "vertex")] + ([(frag, "fragment")] if frag is not None else [])
         self._check(stages, defines, push_constant_size)
         return self._ctx.pipelines.graphics(GraphicsDesc(
@@ -109,6 +119,7 @@ class Setup:
         iteratively in the raygen shader)."""
         from himalaya.rhi.rt_pipeline import HitGroup, RayTracingDesc
 
+        defines = self._defines(defines)
         stages = [(raygen, None), *((m, None) for m in miss)]
         stages += [(h, None) for group in hit_groups for h in group if h is not None]
         self._check(stages, defines, push_constant_size)  # type: ignore[arg-type]

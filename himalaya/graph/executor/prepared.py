@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from himalaya.graph.executor.physical import PhysicalResources
-from himalaya.graph.plan import Barrier, Plan, PlannedPass, PlannedSlot
+from himalaya.graph.plan import PARAMS_SLOT, Barrier, Plan, PlannedPass, PlannedSlot
 from himalaya.graph.slots import Slot, Usage
 from himalaya.graph.subresources import Subrange
 from himalaya.rhi import vk
@@ -72,12 +72,17 @@ def prepare_pass(
     default_buffer: Buffer,
     *,
     manual_rendering: bool = False,
+    params_buffer: Buffer | None = None,
 ) -> PreparedPass:
     writer = PassDescriptorSet(ctx, push_kinds(planned))
     wired: dict[str, Image | Buffer] = {}
     subs: dict[str, Subrange] = {}
     views: dict[str, _Target] = {}
     for ps in planned.slots:
+        if ps.slot == PARAMS_SLOT and ps.resource is None:
+            assert params_buffer is not None and ps.binding is not None
+            writer.update(ps.binding, params_buffer)
+            continue
         slot = slots[ps.slot]
         # an optional slot left unwired reads a black 1x1 image or a zeroed buffer
         obj: Any = default_buffer if slot.resource_type == "buffer" else default_image
@@ -105,14 +110,15 @@ def _scope(
     resolves = {
         slots[s.slot].resolve_of: views[s.slot]
         for s in planned.slots
-        if slots[s.slot].usage is Usage.RESOLVE and s.slot in views
+        if s.slot in views and slots[s.slot].usage is Usage.RESOLVE
     }
     colors, depth, extent, layers = [], None, None, 1
     for ps in planned.slots:
-        slot = slots[ps.slot]
         img = views.get(ps.slot)
-        if img is None or slot.usage not in (Usage.COLOR_ATTACHMENT, Usage.DEPTH_ATTACHMENT,
-                                             Usage.DEPTH_READ):
+        if img is None:
+            continue
+        slot = slots[ps.slot]
+        if slot.usage not in (Usage.COLOR_ATTACHMENT, Usage.DEPTH_ATTACHMENT, Usage.DEPTH_READ):
             continue
         extent = extent or img.extent
         layers = img.layers

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from himalaya.graph.plan import CulledPass, Plan, PlannedPass, PlannedSlot
+from himalaya.graph.plan import PARAMS_SLOT, CulledPass, Plan, PlannedPass, PlannedSlot
 from himalaya.graph.state import GraphState
 
 
@@ -31,6 +31,11 @@ def plan(state: GraphState) -> Plan:
                     bool(u and u.history), kind, binding if kind else None, mips, layers))
                 if kind:
                     binding += 1
+            if n.cls.uniform_params:
+                # the Params block, owned by the executor (himalaya.graph.uniforms)
+                slots.append(PlannedSlot(PARAMS_SLOT, None, "uniform", False,
+                                         "uniform_buffer", binding))
+                binding += 1
             roles = tuple((role, wired[slot].resource) for role, slot in n.cls.roles.items()
                           if slot in wired)
             passes.append(PlannedPass(

@@ -62,6 +62,10 @@ def validate(
                 errors.append(doc.error(loc, f"{msg} (pass type {p.type})"))
             continue
         slots = {s.name: s for s in cls.declare(params, settings)}
+        if cls.uniform_params and "params" in slots:
+            errors.append(doc.error(base, f"pass type '{p.type}' declares a slot 'params', "
+                                    "the name of its uniform Params block"))
+            continue
         uses: list[Use] = []
         for section, wiring in (("reads", p.reads), ("writes", p.writes)):
             for slot_name, wired in wiring.items():

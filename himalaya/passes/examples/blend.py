@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import struct
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -15,6 +14,7 @@ from himalaya.graph.slots import ImageDesc, Slot, sampled, storage_write
 @register_pass("blend")
 class Blend(Pass):
     kind = "compute"
+    uniform_params = True
 
     class Params(PassParams):
         weight_a: float = knob(0.5, "weight of input a", ge=-100.0, le=100.0)
@@ -25,11 +25,8 @@ class Blend(Pass):
         return [sampled("a"), sampled("b"), storage_write("out", ImageDesc("rgba16f"))]
 
     def setup(self, setup: PassSetup) -> None:
-        self.pipeline = setup.compute("examples/blend.comp", push_constant_size=8)
+        self.pipeline = setup.compute("examples/blend.comp")
 
     def record(self, rec: PassRecording) -> None:
-        p = self.params
-        assert isinstance(p, Blend.Params)
         rec.bind(self.pipeline)
-        rec.push_constants(self.pipeline, struct.pack("<2f", p.weight_a, p.weight_b))
         rec.dispatch_image("out", local=(8, 8))

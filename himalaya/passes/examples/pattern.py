@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import struct
 from collections.abc import Mapping, Sequence
 from typing import Any, Literal
 
@@ -11,13 +10,13 @@ from himalaya.graph.recording import PassRecording, PassSetup
 from himalaya.graph.registry import register_pass
 from himalaya.graph.slots import ImageDesc, Slot, storage_write
 
-KINDS = {"gradient": 0, "checker": 1, "noise": 2}
 FORMATS = {"half": "rgba16f", "float": "rgba32f"}
 
 
 @register_pass("pattern")
 class Pattern(Pass):
     kind = "compute"
+    uniform_params = True
 
     class Params(PassParams):
         kind: Literal["gradient", "checker", "noise"] = knob(
@@ -41,12 +40,8 @@ class Pattern(Pass):
         assert isinstance(p, Pattern.Params)
         self.pipeline = setup.compute(
             "examples/pattern.comp", defines={"OUT_FORMAT": FORMATS[p.precision]},
-            push_constant_size=44)
+)
 
     def record(self, rec: PassRecording) -> None:
-        p = self.params
-        assert isinstance(p, Pattern.Params)
-        data = struct.pack("<8f3I", *p.color_a, *p.color_b, KINDS[p.kind], p.cell, p.seed)
         rec.bind(self.pipeline)
-        rec.push_constants(self.pipeline, data)
         rec.dispatch_image("out", local=(8, 8))

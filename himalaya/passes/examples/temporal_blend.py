@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import struct
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -17,6 +16,7 @@ class TemporalBlend(Pass):
     """``history`` reads last frame's ``out``: wire both to the same resource."""
 
     kind = "compute"
+    uniform_params = True
 
     class Params(PassParams):
         alpha: float = knob(0.1, "weight of the current frame", ge=0.0, le=1.0)
@@ -32,11 +32,8 @@ class TemporalBlend(Pass):
         ]
 
     def setup(self, setup: PassSetup) -> None:
-        self.pipeline = setup.compute("examples/temporal_blend.comp", push_constant_size=8)
+        self.pipeline = setup.compute("examples/temporal_blend.comp")
 
     def record(self, rec: PassRecording) -> None:
-        p = self.params
-        assert isinstance(p, TemporalBlend.Params)
         rec.bind(self.pipeline)
-        rec.push_constants(self.pipeline, struct.pack("<fI", p.alpha, int(p.cumulative)))
         rec.dispatch_image("out", local=(8, 8))

@@ -7,7 +7,6 @@ synchronizes its mips one by one.
 
 from __future__ import annotations
 
-import struct
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -20,6 +19,7 @@ from himalaya.graph.slots import ImageDesc, Size, Slot, sampled, storage_write
 @register_pass("downsample")
 class Downsample(Pass):
     kind = "compute"
+    uniform_params = True
 
     class Params(PassParams):
         karis: bool = knob(
@@ -36,11 +36,8 @@ class Downsample(Pass):
         ]
 
     def setup(self, setup: PassSetup) -> None:
-        self.pipeline = setup.compute("post/downsample.comp", push_constant_size=4)
+        self.pipeline = setup.compute("post/downsample.comp")
 
     def record(self, rec: PassRecording) -> None:
-        p = self.params
-        assert isinstance(p, Downsample.Params)
         rec.bind(self.pipeline)
-        rec.push_constants(self.pipeline, struct.pack("<I", int(p.karis)))
         rec.dispatch_image("dst", local=(8, 8))

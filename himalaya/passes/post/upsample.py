@@ -7,7 +7,6 @@ the 3x3 tent upsample of Jimenez (2014) in compute.
 
 from __future__ import annotations
 
-import struct
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -20,6 +19,7 @@ from himalaya.graph.slots import Slot, sampled, storage_read_write
 @register_pass("upsample")
 class Upsample(Pass):
     kind = "compute"
+    uniform_params = True
 
     class Params(PassParams):
         radius: float = knob(1.0, "distance between the tent's taps", unit="source texels",
@@ -32,11 +32,8 @@ class Upsample(Pass):
         return [sampled("src", sampler="linear_clamp"), storage_read_write("dst")]
 
     def setup(self, setup: PassSetup) -> None:
-        self.pipeline = setup.compute("post/upsample.comp", push_constant_size=12)
+        self.pipeline = setup.compute("post/upsample.comp")
 
     def record(self, rec: PassRecording) -> None:
-        p = self.params
-        assert isinstance(p, Upsample.Params)
         rec.bind(self.pipeline)
-        rec.push_constants(self.pipeline, struct.pack("<3f", p.radius, p.weight, p.keep))
         rec.dispatch_image("dst", local=(8, 8))
