@@ -66,9 +66,10 @@ def test_offsets_are_the_shaders(vk_ctx, type_name):
         data = json.loads(subprocess.run([tool(), f.name, "--reflect"], capture_output=True,
                                          text=True, check=True).stdout)
     ubo = next(u for u in data["ubos"] if u["binding"] == 9)
-    members = {m["name"]: m["offset"] for m in data["types"][ubo["type"]]["members"]}
+    # in declaration order (optimized SPIR-V may have lost the member names)
+    offsets = [m["offset"] for m in data["types"][ubo["type"]]["members"]]
     params = REGISTRY.get(type_name).Params
-    assert members == {f.name: f.offset for f in fields(params)}
+    assert offsets == [f.offset for f in fields(params)]
     assert ubo["block_size"] <= block_size(params)
 
 
