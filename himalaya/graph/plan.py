@@ -46,7 +46,7 @@ class CulledPass:
 class Resource:
     name: str
     type: str  # image | buffer
-    kind: str  # imported | managed | temporal | transient
+    kind: str  # imported | persistent | managed | temporal | fixed
     format: str | None
     size: str  # the size class as written: viewport, viewport*0.5, 256x256, 4096 B
     width: int

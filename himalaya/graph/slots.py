@@ -131,7 +131,7 @@ class Size:
         return f"{self.width}x{self.height}"
 
 
-# ``ImageDesc.mips`` value for a whole chain down to 1x1: floor(log2(max(w, h))) + 1
+# ``ImageSpec.mips`` value for a whole chain down to 1x1: floor(log2(max(w, h))) + 1
 FULL_MIPS = 0
 
 
@@ -141,7 +141,7 @@ def mip_count(mips: int, width: int, height: int) -> int:
 
 
 @dataclass(frozen=True)
-class ImageDesc:
+class ImageSpec:
     """What a writing slot creates. ``mips`` may be ``FULL_MIPS`` (a whole chain);
     ``cube`` asks for a cube-compatible image (layers a multiple of 6, square)."""
 
@@ -203,7 +203,7 @@ class Slot:
 
     name: str
     usage: Usage
-    image: ImageDesc | None = None
+    image: ImageSpec | None = None
     buffer: BufferDesc | None = None
     formats: tuple[str, ...] | None = None
     history: bool = False
@@ -257,19 +257,19 @@ def storage_read(name: str, **kw: object) -> Slot:
     return Slot(name, Usage.STORAGE_READ, **kw)  # type: ignore[arg-type]
 
 
-def storage_write(name: str, image: ImageDesc | None = None, **kw: object) -> Slot:
+def storage_write(name: str, image: ImageSpec | None = None, **kw: object) -> Slot:
     return Slot(name, Usage.STORAGE_WRITE, image=image, **kw)  # type: ignore[arg-type]
 
 
-def storage_read_write(name: str, image: ImageDesc | None = None, **kw: object) -> Slot:
+def storage_read_write(name: str, image: ImageSpec | None = None, **kw: object) -> Slot:
     return Slot(name, Usage.STORAGE_READ_WRITE, image=image, **kw)  # type: ignore[arg-type]
 
 
-def color_attachment(name: str, image: ImageDesc | None = None, **kw: object) -> Slot:
+def color_attachment(name: str, image: ImageSpec | None = None, **kw: object) -> Slot:
     return Slot(name, Usage.COLOR_ATTACHMENT, image=image, **kw)  # type: ignore[arg-type]
 
 
-def depth_attachment(name: str, image: ImageDesc | None = None, **kw: object) -> Slot:
+def depth_attachment(name: str, image: ImageSpec | None = None, **kw: object) -> Slot:
     return Slot(name, Usage.DEPTH_ATTACHMENT, image=image, **kw)  # type: ignore[arg-type]
 
 
@@ -277,11 +277,11 @@ def depth_read(name: str, **kw: object) -> Slot:
     return Slot(name, Usage.DEPTH_READ, **kw)  # type: ignore[arg-type]
 
 
-def resolve(name: str, of: str, image: ImageDesc | None = None, **kw: object) -> Slot:
+def resolve(name: str, of: str, image: ImageSpec | None = None, **kw: object) -> Slot:
     return Slot(name, Usage.RESOLVE, image=image, resolve_of=of, **kw)  # type: ignore[arg-type]
 
 
-def internal(name: str, usage: Usage, image: ImageDesc | None = None,
+def internal(name: str, usage: Usage, image: ImageSpec | None = None,
              buffer: BufferDesc | None = None, **kw: object) -> Slot:
     """A scratch image or buffer of the pass alone (see ``Slot.internal``)."""
     return Slot(name, usage, image=image, buffer=buffer, internal=True,  # type: ignore[arg-type]

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 
 from himalaya.graph.pass_api import Pass, PassParams
 from himalaya.graph.schema import PipelineDoc
-from himalaya.graph.slots import BufferDesc, ImageDesc, Slot
+from himalaya.graph.slots import BufferDesc, ImageSpec, Slot
 from himalaya.graph.subresources import Selection, Subrange
 from himalaya.graph.subresources import atoms as split_atoms
 
@@ -48,7 +48,7 @@ class CompileOptions:
 class StoredImage:
     """A persistent image as the compiler sees it: its description and content key."""
 
-    image: ImageDesc
+    image: ImageSpec
     key: str
 
 
@@ -101,7 +101,7 @@ class ResourceDecl:
 
     name: str
     type: str  # "image" | "buffer"
-    image: ImageDesc | None
+    image: ImageSpec | None
     buffer: BufferDesc | None
     creator: str  # the pass whose slot description was used ("" for an import)
     # "persistent" (made here, kept across plans), "stored" (made before, in the store

@@ -9,7 +9,7 @@ from typing import Any
 from himalaya.graph.pass_api import Pass, PassParams, knob, structural
 from himalaya.graph.recording import PassRecording, PassSetup
 from himalaya.graph.registry import register_pass
-from himalaya.graph.slots import ImageDesc, Slot, storage_read, storage_write
+from himalaya.graph.slots import ImageSpec, Slot, storage_read, storage_write
 
 
 @register_pass("reference_pt")
@@ -54,13 +54,13 @@ class ReferencePathTracer(Pass):
             storage_read("radiance_history", history=True),
             storage_read("albedo_history", history=True),
             storage_read("normal_history", history=True),
-            storage_write("radiance", ImageDesc("rgba32f")),
-            storage_write("albedo", ImageDesc("rgba16f")),
-            storage_write("normal", ImageDesc("rgba16f")),
+            storage_write("radiance", ImageSpec("rgba32f")),
+            storage_write("albedo", ImageSpec("rgba16f")),
+            storage_write("normal", ImageSpec("rgba16f")),
         ]
         if params.surface_aov:
-            slots += [storage_write("surface", ImageDesc("rgba32ui")),
-                      storage_write("depth", ImageDesc("r32f"))]
+            slots += [storage_write("surface", ImageSpec("rgba32ui")),
+                      storage_write("depth", ImageSpec("r32f"))]
         return slots
 
     def setup(self, setup: PassSetup) -> None:

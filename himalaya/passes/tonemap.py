@@ -11,7 +11,7 @@ import numpy as np
 from himalaya.graph.pass_api import Pass, PassParams, knob
 from himalaya.graph.recording import PassRecording, PassSetup
 from himalaya.graph.registry import register_pass
-from himalaya.graph.slots import ImageDesc, Slot, sampled, storage_write
+from himalaya.graph.slots import ImageSpec, Slot, sampled, storage_write
 
 HDR_FORMATS = ("rgba16f", "rgba32f", "r11g11b10f")
 
@@ -58,7 +58,7 @@ class Tonemap(Pass):
     def declare(cls, params: PassParams, settings: Mapping[str, Any]) -> Sequence[Slot]:
         return [
             sampled("color", formats=HDR_FORMATS, sampler="nearest_clamp"),
-            storage_write("ldr", ImageDesc("rgba8")),
+            storage_write("ldr", ImageSpec("rgba8")),
         ]
 
     @classmethod

@@ -11,7 +11,7 @@ from himalaya.graph.pass_api import Pass, PassParams, structural
 from himalaya.graph.registry import PassRegistry
 from himalaya.graph.slots import (
     BufferDesc,
-    ImageDesc,
+    ImageSpec,
     Size,
     Slot,
     Usage,
@@ -53,33 +53,33 @@ def fake(type_name: str, kind: str = "compute", requires: tuple[str, ...] = (),
 
 @fake("gen")
 def _gen(p, s):
-    return [storage_write("out", ImageDesc("rgba16f"))]
+    return [storage_write("out", ImageSpec("rgba16f"))]
 
 
 @fake("gen8")
 def _gen8(p, s):
-    return [storage_write("out", ImageDesc("rgba8", Size.absolute(64, 64)))]
+    return [storage_write("out", ImageSpec("rgba8", Size.absolute(64, 64)))]
 
 
 @fake("filter")
 def _filter(p, s):
-    return [sampled("src"), storage_write("out", ImageDesc("rgba16f"))]
+    return [sampled("src"), storage_write("out", ImageSpec("rgba16f"))]
 
 
 @fake("combine")
 def _combine(p, s):
-    return [sampled("a"), sampled("b"), storage_write("out", ImageDesc("rgba16f"))]
+    return [sampled("a"), sampled("b"), storage_write("out", ImageSpec("rgba16f"))]
 
 
 @fake("tonemap")
 def _tonemap(p, s):
     return [sampled("color", formats=("rgba16f", "rgba32f")),
-            storage_write("ldr", ImageDesc("rgba8"))]
+            storage_write("ldr", ImageSpec("rgba8"))]
 
 
 @fake("load_filter")
 def _load_filter(p, s):
-    return [storage_read("src"), storage_write("out", ImageDesc("rgba16f"))]
+    return [storage_read("src"), storage_write("out", ImageSpec("rgba16f"))]
 
 
 @fake("update")
@@ -90,16 +90,16 @@ def _update(p, s):
 @fake("temporal")
 def _temporal(p, s):
     return [sampled("current"), sampled("history", history=True),
-            storage_write("out", ImageDesc("rgba16f"))]
+            storage_write("out", ImageSpec("rgba16f"))]
 
 
 @fake("raster", kind="graphics")
 def _raster(p, s):
     samples = p.samples
-    slots = [color_attachment("color", ImageDesc("rgba16f", samples=samples)),
-             depth_attachment("depth", ImageDesc("d32f", samples=samples))]
+    slots = [color_attachment("color", ImageSpec("rgba16f", samples=samples)),
+             depth_attachment("depth", ImageSpec("d32f", samples=samples))]
     if samples > 1:
-        slots.append(resolve("resolved", of="color", image=ImageDesc("rgba16f"), optional=True))
+        slots.append(resolve("resolved", of="color", image=ImageSpec("rgba16f"), optional=True))
     return slots
 
 
@@ -110,17 +110,17 @@ def _overlay(p, s):
 
 @fake("sun_shadow", kind="graphics", requires=("directional_light",))
 def _shadow(p, s):
-    return [depth_attachment("shadow", ImageDesc("d32f", Size.absolute(512, 512), layers=4))]
+    return [depth_attachment("shadow", ImageSpec("d32f", Size.absolute(512, 512), layers=4))]
 
 
 @fake("lit", kind="graphics")
 def _lit(p, s):
-    return [sampled("shadow", optional=True), color_attachment("color", ImageDesc("rgba16f"))]
+    return [sampled("shadow", optional=True), color_attachment("color", ImageSpec("rgba16f"))]
 
 
 @fake("needs_shadow")
 def _needs_shadow(p, s):
-    return [sampled("shadow"), storage_write("out", ImageDesc("rgba16f"))]
+    return [sampled("shadow"), storage_write("out", ImageSpec("rgba16f"))]
 
 
 @fake("cull_buf")
@@ -131,12 +131,12 @@ def _cull_buf(p, s):
 @fake("draw_indirect", kind="graphics")
 def _draw_indirect(p, s):
     return [buffer_read("draws", usage=Usage.INDIRECT),
-            color_attachment("color", ImageDesc("rgba16f"))]
+            color_attachment("color", ImageSpec("rgba16f"))]
 
 
 @fake("buf_reader")
 def _buf_reader(p, s):
-    return [buffer_read("data"), storage_write("out", ImageDesc("rgba16f"))]
+    return [buffer_read("data"), storage_write("out", ImageSpec("rgba16f"))]
 
 
 @fake("buf_update")
@@ -151,16 +151,16 @@ def _side(p, s):
 
 @fake("history_load")
 def _history_load(p, s):
-    return [storage_read("src", history=True), storage_write("out", ImageDesc("rgba16f"))]
+    return [storage_read("src", history=True), storage_write("out", ImageSpec("rgba16f"))]
 
 
 @fake("history_sample")
 def _history_sample(p, s):
-    return [sampled("src", history=True), storage_write("out", ImageDesc("rgba16f"))]
+    return [sampled("src", history=True), storage_write("out", ImageSpec("rgba16f"))]
 
 
 _ui = fake("ui", kind="graphics")(lambda p, s: [sampled("background"),
-                                                color_attachment("target", ImageDesc("rgba8"))])
+                                                color_attachment("target", ImageSpec("rgba8"))])
 _ui.records_every_frame = True
 
 
@@ -174,6 +174,6 @@ def _scratchy(p, s):
     from himalaya.graph.slots import internal
 
     return [sampled("src"),
-            internal("tmp", Usage.STORAGE_READ_WRITE, ImageDesc("rgba16f", Size.relative(0.5))),
+            internal("tmp", Usage.STORAGE_READ_WRITE, ImageSpec("rgba16f", Size.relative(0.5))),
             internal("counts", Usage.STORAGE_BUFFER_READ_WRITE, buffer=BufferDesc(size=256)),
-            storage_write("out", ImageDesc("rgba16f"))]
+            storage_write("out", ImageSpec("rgba16f"))]

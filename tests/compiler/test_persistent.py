@@ -3,7 +3,7 @@ culled writers, the content key, the barriers at the frame's edges) and the erro
 
 from __future__ import annotations
 
-from himalaya.graph.slots import ImageDesc, Size
+from himalaya.graph.slots import ImageSpec, Size
 from himalaya.graph.state import StoredImage
 
 from .helpers import compile_yaml
@@ -44,7 +44,7 @@ def test_making_a_persistent_image():
 def test_an_up_to_date_image_culls_its_writers():
     made = compile_yaml(MAKE)
     r = made.resource("kept")
-    stored = {"kept": StoredImage(ImageDesc("rgba16f", Size.absolute(r.width, r.height)),
+    stored = {"kept": StoredImage(ImageSpec("rgba16f", Size.absolute(r.width, r.height)),
                                   r.key)}
     plan = compile_yaml(MAKE, stored=stored)
     assert plan.resource("kept").kind == "imported"
@@ -59,7 +59,7 @@ def test_an_up_to_date_image_culls_its_writers():
 
 
 def test_importing_by_name_and_a_read_in_another_layout():
-    stored = {"kept": StoredImage(ImageDesc("rgba16f", Size.absolute(16, 16)), "k")}
+    stored = {"kept": StoredImage(ImageSpec("rgba16f", Size.absolute(16, 16)), "k")}
     plan = compile_yaml("""
         pipeline: read
         imports: [kept]
@@ -104,7 +104,7 @@ def test_persistent_errors():
     """)
     assert_error(err, 3, "imports[0]", "no pipeline has made yet")
     assert "never written" not in str(err)
-    stored = {"kept": StoredImage(ImageDesc("rgba16f", Size.absolute(16, 16)), "k")}
+    stored = {"kept": StoredImage(ImageSpec("rgba16f", Size.absolute(16, 16)), "k")}
     err = error_of("""
         pipeline: bad
         imports: [kept]

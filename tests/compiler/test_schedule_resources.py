@@ -182,7 +182,7 @@ def test_resource_kinds():
     """, viewport=(64, 32))
     kinds = {r.name: (r.kind, r.width, r.height) for r in plan.resources}
     assert kinds == {
-        "fixed": ("transient", 64, 64),
+        "fixed": ("fixed", 64, 64),
         "full": ("managed", 64, 32),
         "half": ("managed", 32, 16),
         "accum": ("temporal", 64, 32),

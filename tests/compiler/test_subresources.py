@@ -186,7 +186,7 @@ def test_size_relative_to_another_image_and_full_mips():
     assert (quarter.width, quarter.height) == (25, 15)
     assert half.size == "x*0.5" and half.kind == quarter.kind == "managed"
     tiny = plan.resource("tiny")
-    assert (tiny.width, tiny.height, tiny.kind) == (10, 2, "transient")
+    assert (tiny.width, tiny.height, tiny.kind) == (10, 2, "fixed")
 
 
 # ---- errors

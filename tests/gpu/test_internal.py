@@ -15,7 +15,7 @@ from himalaya.graph.pass_api import Pass, PassParams
 from himalaya.graph.recording import PassRecording, PassSetup
 from himalaya.graph.registry import register_pass
 from himalaya.graph.schema import parse_pipeline
-from himalaya.graph.slots import ImageDesc, Slot, Usage, internal, sampled, storage_write
+from himalaya.graph.slots import ImageSpec, Slot, Usage, internal, sampled, storage_write
 from himalaya.graph.state import CompileOptions
 
 pytestmark = pytest.mark.gpu
@@ -30,8 +30,8 @@ class TwoStep(Pass):
     @classmethod
     def declare(cls, params: PassParams, settings: Mapping[str, Any]) -> Sequence[Slot]:
         return [sampled("src"), internal("scratch", Usage.STORAGE_READ_WRITE,
-                                         ImageDesc("rgba16f")),
-                storage_write("out", ImageDesc("rgba16f"))]
+                                         ImageSpec("rgba16f")),
+                storage_write("out", ImageSpec("rgba16f"))]
 
     def setup(self, setup: PassSetup) -> None:
         self.pipeline = setup.compute("tests/two_step.comp", push_constant_size=4)

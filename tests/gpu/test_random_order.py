@@ -15,7 +15,7 @@ from himalaya.graph.pass_api import Pass, PassParams
 from himalaya.graph.recording import PassRecording, PassSetup
 from himalaya.graph.registry import register_pass
 from himalaya.graph.schema import parse_pipeline
-from himalaya.graph.slots import ImageDesc, Slot, storage_read, storage_write
+from himalaya.graph.slots import ImageSpec, Slot, storage_read, storage_write
 from himalaya.graph.state import CompileOptions
 
 pytestmark = pytest.mark.gpu
@@ -69,7 +69,7 @@ class StorageCopy(Pass):
 
     @classmethod
     def declare(cls, params: PassParams, settings: Mapping[str, Any]) -> Sequence[Slot]:
-        return [storage_read("src"), storage_write("out", ImageDesc("rgba16f"))]
+        return [storage_read("src"), storage_write("out", ImageSpec("rgba16f"))]
 
     def setup(self, setup: PassSetup) -> None:
         self.pipeline = setup.compute("tests/storage_copy.comp")

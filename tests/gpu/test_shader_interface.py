@@ -14,7 +14,7 @@ from himalaya.graph.pass_api import Pass, PassParams
 from himalaya.graph.recording import PassRecording, PassSetup
 from himalaya.graph.registry import PassRegistry
 from himalaya.graph.schema import parse_pipeline
-from himalaya.graph.slots import ImageDesc, Slot, sampled, storage_write
+from himalaya.graph.slots import ImageSpec, Slot, sampled, storage_write
 from himalaya.graph.state import CompileOptions
 from himalaya.passes.examples.pattern import Pattern
 from himalaya.rhi import reflection
@@ -42,7 +42,7 @@ def _bad(type_name: str, slots: list[Slot], push: int = 8) -> None:
     REG.register(type_name, Bad)
 
 
-OUT = ImageDesc("rgba16f")
+OUT = ImageSpec("rgba16f")
 # tests/two_step.comp binds u_src (sampled), u_scratch and u_out (storage), 4 push bytes
 _bad("kind_mismatch", [storage_write("src", OUT), storage_write("scratch", OUT),
                        storage_write("out", OUT)], push=4)

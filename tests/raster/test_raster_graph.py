@@ -92,7 +92,7 @@ def test_msaa_settings(msaa):
 def test_shadow_map_is_a_cascade_array():
     plan = plan_for(FULL, shadow_cascades=3)
     r = plan.resource("shadow_map")
-    assert (r.format, r.layers, r.width, r.kind) == ("d32f", 3, 2048, "transient")
+    assert (r.format, r.layers, r.width, r.kind) == ("d32f", 3, 2048, "fixed")
 
 
 def test_default_scene_features_keep_the_shadowed_graph():

@@ -22,7 +22,7 @@ from himalaya.graph.plan import Plan
 from himalaya.graph.recording import PassRecording, PassSetup
 from himalaya.graph.registry import register_pass
 from himalaya.graph.schema import parse_pipeline
-from himalaya.graph.slots import ImageDesc, Slot, storage_write
+from himalaya.graph.slots import ImageSpec, Slot, storage_write
 from himalaya.graph.state import CompileOptions
 from himalaya.passes.ui.image_view import BAR_GREY, ImageView, source_params
 
@@ -295,7 +295,7 @@ class NanSource(Pass):
 
     @classmethod
     def declare(cls, params: PassParams, settings: Mapping[str, Any]) -> Sequence[Slot]:
-        return [storage_write("out", ImageDesc("rgba32f"))]
+        return [storage_write("out", ImageSpec("rgba32f"))]
 
     def setup(self, setup: PassSetup) -> None:
         self.pipeline = setup.compute("tests/nan_source.comp")

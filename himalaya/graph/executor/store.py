@@ -15,8 +15,7 @@ from typing import Any
 from himalaya.graph.errors import GraphError
 from himalaya.graph.phases.barriers import STORE_LAYOUT
 from himalaya.graph.plan import Resource
-from himalaya.graph.slots import ImageDesc as GraphImageDesc
-from himalaya.graph.slots import Size
+from himalaya.graph.slots import ImageSpec, Size
 from himalaya.graph.state import StoredImage
 from himalaya.rhi import vk
 from himalaya.rhi.barriers import BarrierBatch, ImageBarrier
@@ -63,7 +62,7 @@ class PersistentStore:
         for name, e in self._entries.items():
             if e.valid:
                 d = e.desc
-                image = GraphImageDesc(d.format, Size.absolute(d.width, d.height), d.samples,
+                image = ImageSpec(d.format, Size.absolute(d.width, d.height), d.samples,
                                        d.layers, d.mips, d.cube)
                 out[name] = StoredImage(image, e.key)
         return out

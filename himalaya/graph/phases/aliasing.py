@@ -1,6 +1,6 @@
 """Phase 5b: aliasing. Images whose lifetimes in a frame do not overlap share memory.
 
-A candidate is an image made and used up within one frame: transient or managed (not
+A candidate is an image made and used up within one frame: fixed or managed (not
 temporal, not imported, not an output, which is read after the frame), used whole, only
 on the graphics queue, and started afresh by its first use (so it never needs what was
 in its memory before). Candidates are placed, largest first, into the first group none of
@@ -34,7 +34,7 @@ def _candidate(
     state: GraphState, r: Resource, presented: str | None, uses: list[tuple[int, str, Use]]
 ) -> bool:
     """``uses``: (level, queue, use) of every use of ``r``."""
-    if r.type != "image" or r.kind not in ("transient", "managed") or r.name == presented:
+    if r.type != "image" or r.kind not in ("fixed", "managed") or r.name == presented:
         return False
     if r.name in state.doc.spec.outputs or len(state.atoms(r.name)) > 1:
         return False

@@ -6,7 +6,8 @@
 - temporal: some pass reads its ``.history``: two images, swapped every frame;
 - managed: sized relative to the viewport (directly or through the image its size is a
   fraction of), so recreated on resize;
-- transient: a fixed size, alive for the frame (aliasing them is a later step).
+- fixed: an absolute size, the same whatever the viewport (persistent or not, any
+  image used up within a frame may share memory: see the aliasing phase).
 """
 
 from __future__ import annotations
@@ -47,7 +48,7 @@ def resources(state: GraphState) -> GraphState:
             elif ext.viewport_relative:
                 kind = "managed"
             else:
-                kind = "transient"
+                kind = "fixed"
             out[name] = Resource(
                 name, "image", kind, img.format, img.size.describe(), ext.width, ext.height,
                 img.samples, ext.layers, ext.mips, 0, tuple(sorted(flags)), None, writers,
@@ -61,7 +62,7 @@ def resources(state: GraphState) -> GraphState:
                 flags.add("TRANSFER_SRC")
             if temporal:
                 flags.add("TRANSFER_DST")
-            kind = "temporal" if temporal else "managed" if buf.is_relative else "transient"
+            kind = "temporal" if temporal else "managed" if buf.is_relative else "fixed"
             size = buf.describe()
             out[name] = Resource(
                 name, "buffer", kind, None, size, 0, 0, 1, 1, 1,

@@ -14,7 +14,7 @@ from himalaya.graph.errors import GraphError, GraphErrors
 from himalaya.graph.expr import ExpressionError, parse_when
 from himalaya.graph.registry import REGISTRY, PassRegistry
 from himalaya.graph.schema import PipelineDoc, RelativeSize, ResourceSpec, split_wiring
-from himalaya.graph.slots import FULL_MIPS, ImageDesc, Size, Usage, mip_count
+from himalaya.graph.slots import FULL_MIPS, ImageSpec, Size, Usage, mip_count
 from himalaya.graph.state import CompileOptions, Extent, GraphState, Node, ResourceDecl, Use
 from himalaya.graph.subresources import Selection, resolve
 from himalaya.rhi.formats import FORMATS, UnknownFormatError, format_info
@@ -172,7 +172,7 @@ def _check_same_resource_twice(
 
 
 def persistent_key(
-    name: str, image: ImageDesc, settings: dict[str, Any], key: list[str], nodes: list[Node]
+    name: str, image: ImageSpec, settings: dict[str, Any], key: list[str], nodes: list[Node]
 ) -> str:
     """What a persistent image's content depends on: its description, the settings the
     file names and every parameter of the passes that write it."""
@@ -306,7 +306,7 @@ def _with_subranges(
                 node.index, node.when, node.queue_pref)
 
 
-def _apply_overrides(desc: ImageDesc, o: ResourceSpec) -> ImageDesc:
+def _apply_overrides(desc: ImageSpec, o: ResourceSpec) -> ImageSpec:
     size = desc.size
     if o.size is not None:
         if isinstance(o.size, RelativeSize):

@@ -8,7 +8,7 @@ from typing import Any
 from himalaya.graph.pass_api import Pass, PassParams, knob
 from himalaya.graph.recording import PassRecording, PassSetup
 from himalaya.graph.registry import register_pass
-from himalaya.graph.slots import ImageDesc, Slot, sampled, storage_write
+from himalaya.graph.slots import ImageSpec, Slot, sampled, storage_write
 
 
 @register_pass("blend")
@@ -22,7 +22,7 @@ class Blend(Pass):
 
     @classmethod
     def declare(cls, params: PassParams, settings: Mapping[str, Any]) -> Sequence[Slot]:
-        return [sampled("a"), sampled("b"), storage_write("out", ImageDesc("rgba16f"))]
+        return [sampled("a"), sampled("b"), storage_write("out", ImageSpec("rgba16f"))]
 
     def setup(self, setup: PassSetup) -> None:
         self.pipeline = setup.compute("examples/blend.comp")

@@ -8,7 +8,7 @@ from typing import Any, Literal
 from himalaya.graph.pass_api import Pass, PassParams, knob, structural
 from himalaya.graph.recording import PassRecording, PassSetup
 from himalaya.graph.registry import register_pass
-from himalaya.graph.slots import ImageDesc, Slot, storage_write
+from himalaya.graph.slots import ImageSpec, Slot, storage_write
 
 FORMATS = {"half": "rgba16f", "float": "rgba32f"}
 
@@ -33,7 +33,7 @@ class Pattern(Pass):
     @classmethod
     def declare(cls, params: PassParams, settings: Mapping[str, Any]) -> Sequence[Slot]:
         assert isinstance(params, Pattern.Params)
-        return [storage_write("out", ImageDesc(FORMATS[params.precision]))]
+        return [storage_write("out", ImageSpec(FORMATS[params.precision]))]
 
     def setup(self, setup: PassSetup) -> None:
         p = self.params

@@ -8,7 +8,7 @@ from typing import Any
 from himalaya.graph.pass_api import Pass, PassParams, knob
 from himalaya.graph.recording import PassRecording, PassSetup
 from himalaya.graph.registry import register_pass
-from himalaya.graph.slots import ImageDesc, Slot, sampled, storage_write
+from himalaya.graph.slots import ImageSpec, Slot, sampled, storage_write
 
 
 @register_pass("temporal_blend")
@@ -28,7 +28,7 @@ class TemporalBlend(Pass):
         return [
             sampled("current", sampler="nearest_clamp"),
             sampled("history", history=True, sampler="nearest_clamp"),
-            storage_write("out", ImageDesc("rgba16f")),
+            storage_write("out", ImageSpec("rgba16f")),
         ]
 
     def setup(self, setup: PassSetup) -> None:

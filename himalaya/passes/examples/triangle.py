@@ -9,7 +9,7 @@ from typing import Any
 from himalaya.graph.pass_api import Pass, PassParams, knob
 from himalaya.graph.recording import PassRecording, PassSetup
 from himalaya.graph.registry import register_pass
-from himalaya.graph.slots import ImageDesc, Slot, color_attachment
+from himalaya.graph.slots import ImageSpec, Slot, color_attachment
 
 
 @register_pass("triangle")
@@ -25,7 +25,7 @@ class Triangle(Pass):
     @classmethod
     def declare(cls, params: PassParams, settings: Mapping[str, Any]) -> Sequence[Slot]:
         assert isinstance(params, Triangle.Params)
-        return [color_attachment("color", ImageDesc("rgba16f"), clear=(*params.background, 1.0))]
+        return [color_attachment("color", ImageSpec("rgba16f"), clear=(*params.background, 1.0))]
 
     def setup(self, setup: PassSetup) -> None:
         self.pipeline = setup.graphics(

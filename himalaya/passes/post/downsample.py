@@ -13,7 +13,7 @@ from typing import Any
 from himalaya.graph.pass_api import Pass, PassParams, knob
 from himalaya.graph.recording import PassRecording, PassSetup
 from himalaya.graph.registry import register_pass
-from himalaya.graph.slots import ImageDesc, Size, Slot, sampled, storage_write
+from himalaya.graph.slots import ImageSpec, Size, Slot, sampled, storage_write
 
 
 @register_pass("downsample")
@@ -32,7 +32,7 @@ class Downsample(Pass):
         # its first level (resources: {chain: {size: {of: hdr, scale: 0.5}, mips: full}})
         return [
             sampled("src", sampler="linear_clamp"),
-            storage_write("dst", ImageDesc("rgba16f", Size.relative(0.5))),
+            storage_write("dst", ImageSpec("rgba16f", Size.relative(0.5))),
         ]
 
     def setup(self, setup: PassSetup) -> None:

@@ -10,7 +10,7 @@ from typing import Any
 from himalaya.graph.pass_api import Pass, PassParams, knob, structural
 from himalaya.graph.recording import FrameUpdate, PassRecording, PassSetup
 from himalaya.graph.registry import register_pass
-from himalaya.graph.slots import ImageDesc, Size, Slot, Usage, buffer_read, depth_attachment
+from himalaya.graph.slots import ImageSpec, Size, Slot, Usage, buffer_read, depth_attachment
 from himalaya.passes.raster.common import (
     VERTEX_ATTRIBUTES,
     VERTEX_BINDINGS,
@@ -56,7 +56,7 @@ class CsmShadow(Pass):
         size = Size.absolute(params.resolution, params.resolution)
         return [
             buffer_read("commands", usage=Usage.INDIRECT),
-            depth_attachment("shadow_map", ImageDesc("d32f", size, layers=cascades)),
+            depth_attachment("shadow_map", ImageSpec("d32f", size, layers=cascades)),
         ]
 
     def setup(self, setup: PassSetup) -> None:

@@ -9,7 +9,7 @@ from himalaya.graph.pass_api import Pass, PassParams, structural
 from himalaya.graph.recording import PassRecording, PassSetup
 from himalaya.graph.registry import register_pass
 from himalaya.graph.slots import (
-    ImageDesc,
+    ImageSpec,
     Slot,
     Usage,
     buffer_read,
@@ -38,10 +38,10 @@ class DepthPrepass(Pass):
         describe = not params.masked
         return [
             buffer_read("commands", usage=Usage.INDIRECT),
-            depth_attachment("depth", ImageDesc("d32f", samples=samples) if describe else None,
+            depth_attachment("depth", ImageSpec("d32f", samples=samples) if describe else None,
                              load=load),
             color_attachment("normal",
-                             ImageDesc("rgba16f", samples=samples) if describe else None,
+                             ImageSpec("rgba16f", samples=samples) if describe else None,
                              load=load, clear=(0.0, 0.0, 0.0, 0.0)),
         ]
 

@@ -9,7 +9,7 @@ from himalaya.graph.pass_api import Pass, PassParams
 from himalaya.graph.recording import PassRecording, PassSetup
 from himalaya.graph.registry import register_pass
 from himalaya.graph.slots import (
-    ImageDesc,
+    ImageSpec,
     Slot,
     Usage,
     buffer_read,
@@ -52,7 +52,7 @@ class Forward(Pass):
     @classmethod
     def declare(cls, params: PassParams, settings: Mapping[str, Any]) -> Sequence[Slot]:
         return lit_slots(color_attachment(
-            "color", ImageDesc("rgba16f", samples=msaa(settings)), clear=(0.0, 0.0, 0.0, 0.0)))
+            "color", ImageSpec("rgba16f", samples=msaa(settings)), clear=(0.0, 0.0, 0.0, 0.0)))
 
     alpha_modes: tuple[str, ...] = ("OPAQUE", "MASK")
 

@@ -8,7 +8,7 @@ from typing import Any
 from himalaya.graph.pass_api import Pass, PassParams
 from himalaya.graph.recording import PassRecording, PassSetup
 from himalaya.graph.registry import register_pass
-from himalaya.graph.slots import ImageDesc, Slot, sampled, storage_write
+from himalaya.graph.slots import ImageSpec, Slot, sampled, storage_write
 from himalaya.passes.raster.common import msaa
 
 
@@ -21,7 +21,7 @@ class MsaaResolve(Pass):
     @classmethod
     def declare(cls, params: PassParams, settings: Mapping[str, Any]) -> Sequence[Slot]:
         return [sampled("color", sampler="nearest_clamp"),
-                storage_write("out", ImageDesc("rgba16f"))]
+                storage_write("out", ImageSpec("rgba16f"))]
 
     def setup(self, setup: PassSetup) -> None:
         self.pipeline = setup.compute("raster/msaa_resolve.comp",
@@ -44,8 +44,8 @@ class DepthResolve(Pass):
         return [
             sampled("depth_ms", sampler="nearest_clamp"),
             sampled("normal_ms", sampler="nearest_clamp"),
-            storage_write("depth", ImageDesc("r32f")),
-            storage_write("normal", ImageDesc("rgba16f"), optional=True),
+            storage_write("depth", ImageSpec("r32f")),
+            storage_write("normal", ImageSpec("rgba16f"), optional=True),
         ]
 
     def setup(self, setup: PassSetup) -> None:

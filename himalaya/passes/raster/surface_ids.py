@@ -10,7 +10,7 @@ from himalaya.graph.pass_api import Pass, PassParams
 from himalaya.graph.recording import PassRecording, PassSetup
 from himalaya.graph.registry import register_pass
 from himalaya.graph.slots import (
-    ImageDesc,
+    ImageSpec,
     Slot,
     Usage,
     buffer_read,
@@ -39,10 +39,10 @@ class SurfaceIds(Pass):
     def declare(cls, params: PassParams, settings: Mapping[str, Any]) -> Sequence[Slot]:
         return [
             buffer_read("commands", usage=Usage.INDIRECT),
-            depth_attachment("depth", ImageDesc("d32f")),
-            color_attachment("surface", ImageDesc("rgba32ui")),
-            color_attachment("albedo", ImageDesc("rgba16f")),
-            color_attachment("normal", ImageDesc("rgba16f")),
+            depth_attachment("depth", ImageSpec("d32f")),
+            color_attachment("surface", ImageSpec("rgba32ui")),
+            color_attachment("albedo", ImageSpec("rgba16f")),
+            color_attachment("normal", ImageSpec("rgba16f")),
         ]
 
     def setup(self, setup: PassSetup) -> None:

@@ -50,7 +50,7 @@ from typing import TYPE_CHECKING, Any, Literal
 from himalaya.graph.pass_api import Pass, PassParams, knob, structural
 from himalaya.graph.recording import PassRecording, PassSetup
 from himalaya.graph.registry import register_pass
-from himalaya.graph.slots import ImageDesc, Slot, sampled, storage_write
+from himalaya.graph.slots import ImageSpec, Slot, sampled, storage_write
 from himalaya.rhi.formats import FORMATS
 
 if TYPE_CHECKING:
@@ -127,7 +127,7 @@ class ImageView(Pass):
         return [
             # nearest: the shader texelFetches; the sampler only completes the descriptor
             sampled("source", formats=SOURCE_FORMATS, sampler="nearest_clamp"),
-            storage_write("out", ImageDesc("rgba8")),
+            storage_write("out", ImageSpec("rgba8")),
         ]
 
     def setup(self, setup: PassSetup) -> None:

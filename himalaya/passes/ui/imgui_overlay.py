@@ -26,7 +26,7 @@ import numpy as np
 from himalaya.graph.pass_api import Pass, PassParams, structural
 from himalaya.graph.recording import PassRecording, PassSetup
 from himalaya.graph.registry import register_pass
-from himalaya.graph.slots import ImageDesc, Slot, color_attachment, sampled
+from himalaya.graph.slots import ImageSpec, Slot, color_attachment, sampled
 from himalaya.passes.ui.imgui_backend import Stream, backend, imported_imgui
 from himalaya.rhi import vk
 from himalaya.rhi.pipelines import VertexAttribute, VertexBinding
@@ -91,7 +91,7 @@ class ImGuiOverlay(Pass):
         return [
             sampled("background", formats=BACKGROUND_FORMATS, sampler="nearest_clamp"),
             # every pixel is written by the composite: the old contents are not loaded
-            color_attachment("target", ImageDesc(params.format), load="dont_care"),
+            color_attachment("target", ImageSpec(params.format), load="dont_care"),
         ]
 
     def setup(self, setup: PassSetup) -> None:
