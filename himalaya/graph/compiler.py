@@ -78,6 +78,9 @@ class PlanCache:
             options.present,
             tuple(sorted(structural)),
             _freeze(dict(options.settings)),
+            # `--set settings.NAME=VALUE` arrives as overrides of a pass called "settings"
+            _freeze(dict(options.overrides.get("settings", {})))
+            if "settings" not in doc.spec.passes else (),
             options.random_order_seed,
             tuple(sorted((n, s.key) for n, s in options.stored.items())),
             # every parameter of every pass enters a persistent image's content key

@@ -37,3 +37,26 @@ def test_cache_hits_and_misses():
                                          features=frozenset({"alpha_mask"}))) is not a
     assert cache.get(parse_pipeline(TEXT + "# edited\n"), base) is not a
     assert cache.misses == 5
+
+
+def test_settings_given_as_overrides_enter_the_key():
+    from himalaya.graph.compiler import PlanCache
+    from himalaya.graph.schema import parse_pipeline
+    from himalaya.graph.state import CompileOptions
+
+    from .fakes import REG
+
+    doc = parse_pipeline("""
+pipeline: s
+passes:
+  a: {type: gen, writes: {out: x}}
+  b: {type: filter, reads: {src: x}, writes: {out: y}}
+  c: {type: filter, reads: {src: y}, writes: {out: w}}
+  d: {type: filter, reads: {src: w}, writes: {out: z}}
+outputs: [z]
+""")
+    cache = PlanCache(REG)
+    on = cache.get(doc, CompileOptions(viewport=(8, 8)))
+    off = cache.get(doc, CompileOptions(viewport=(8, 8),
+                                        overrides={"settings": {"aliasing": False}}))
+    assert on.memory.groups and not off.memory.groups
