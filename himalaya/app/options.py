@@ -45,5 +45,11 @@ def parse_overrides(items: Iterable[tuple[str, str, str]]) -> dict[str, dict[str
     yaml = YAML(typ="safe")
     out: dict[str, dict[str, object]] = {}
     for pass_name, param, value in items:
-        out.setdefault(pass_name, {})[param] = yaml.load(value)
+        try:
+            parsed = yaml.load(value)
+        except Exception as exc:  # ruamel's parse and constructor errors (tags are refused)
+            problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+            raise UsageError(f"--set {pass_name}.{param}={value}: not a value ({problem}); "
+                             "write a number, true/false, a word or [a, b, c]") from None
+        out.setdefault(pass_name, {})[param] = parsed
     return out

@@ -16,6 +16,7 @@ from himalaya.graph.yaml_source import YamlSource, load_yaml, load_yaml_file
 
 NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 HISTORY_SUFFIX = ".history"
+MAX_PASSES = 1024  # far beyond any frame; a bound on what a hostile file can make us do
 # pydantic appends the union member it tried to an error's location
 _UNION_TAGS = frozenset({"str", "float", "int", "bool", "tuple[int,int]", "RelativeSize",
                          "literal['full']"})
@@ -115,6 +116,8 @@ class PipelineSpec(_Strict):
     def _names(cls, v: dict[str, PassSpec]) -> dict[str, PassSpec]:
         if not v:
             raise ValueError("a pipeline needs at least one pass")
+        if len(v) > MAX_PASSES:
+            raise ValueError(f"{len(v)} passes: a pipeline has at most {MAX_PASSES}")
         for name in v:
             if not NAME.match(name):
                 raise ValueError(f"'{name}' is not a valid pass name (letters, digits, _)")

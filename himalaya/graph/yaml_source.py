@@ -10,6 +10,7 @@ from typing import Any
 from ruamel.yaml import YAML
 from ruamel.yaml.comments import CommentedMap, CommentedSeq
 from ruamel.yaml.error import MarkedYAMLError
+from ruamel.yaml.nodes import MappingNode, Node, SequenceNode
 
 from himalaya.graph.errors import GraphError
 
@@ -65,15 +66,89 @@ def _plain(node: Any, loc: Loc, lines: dict[Loc, int]) -> Any:
     return node
 
 
+# A pipeline file is a page of text: anything larger is not one (or is hostile)
+MAX_FILE_BYTES = 1 << 20
+
+
+def _refuse_aliases(root: Node | None, file: str) -> None:
+    """Aliases and merge keys are refused: a few hundred bytes of nested aliases expand
+    to gigabytes ("billion laughs"), and pipeline files have no use for them. The
+    composed graph shares an aliased node, so a node seen twice is an alias."""
+    seen: set[int] = set()
+    stack = [root] if root is not None else []
+    while stack:
+        node = stack.pop()
+        if id(node) in seen:
+            raise GraphError("YAML aliases (*name) and anchors are not allowed in pipeline "
+                             "files: write the value out", file=file,
+                             line=node.start_mark.line + 1)
+        seen.add(id(node))
+        if isinstance(node, MappingNode):
+            for key, value in node.value:
+                if key.tag == "tag:yaml.org,2002:merge" or key.value == "<<":
+                    raise GraphError("YAML merge keys (<<) are not allowed in pipeline files",
+                                     file=file, line=key.start_mark.line + 1)
+                stack += [key, value]
+        elif isinstance(node, SequenceNode):
+            stack += node.value
+
+
+MAX_DEPTH = 64  # levels of [ ] / { } nesting; the YAML parser slows down past hundreds
+
+
+def _flow_depth(text: str) -> tuple[int, int]:
+    """The deepest [ ] / { } nesting outside quotes and comments, and its line."""
+    depth = best = 0
+    line = best_line = 1
+    quote = ""
+    comment = False
+    for ch in text:
+        if ch == "\n":
+            line += 1
+            comment = False
+            continue
+        if comment:
+            continue
+        if quote:
+            if ch == quote:
+                quote = ""
+        elif ch in "'\"":
+            quote = ch
+        elif ch == "#":
+            comment = True
+        elif ch in "[{":
+            depth += 1
+            if depth > best:
+                best, best_line = depth, line
+        elif ch in "]}":
+            depth = max(0, depth - 1)
+    return best, best_line
+
+
 def load_yaml(text: str, file: str) -> YamlSource:
+    if len(text.encode("utf-8", "surrogatepass")) > MAX_FILE_BYTES:
+        raise GraphError(f"the file is larger than {MAX_FILE_BYTES >> 20} MiB: not a "
+                         "pipeline file", file=file)
+    if "\0" in text:
+        line = text[: text.index("\0")].count("\n") + 1
+        raise GraphError("the file holds a NUL byte: not a text file", file=file, line=line)
+    depth, where = _flow_depth(text)
+    if depth > MAX_DEPTH:
+        raise GraphError(f"values nested {depth} levels deep; a pipeline file nests at "
+                         f"most {MAX_DEPTH}", file=file, line=where)
     yaml = YAML(typ="rt")
     try:
+        _refuse_aliases(yaml.compose(text), file)
         node = yaml.load(text)
     except MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line = mark.line + 1 if mark is not None else None
         problem = exc.problem or exc.context or "invalid YAML"
         raise GraphError(f"YAML syntax error: {problem}", file=file, line=line) from None
+    except RecursionError:
+        raise GraphError("YAML nested too deeply", file=file) from None
+    except GraphError:
+        raise
     except Exception as exc:  # ruamel raises a few unmarked errors (duplicate keys, tabs)
         raise GraphError(f"YAML error: {exc}", file=file) from None
     lines: dict[Loc, int] = {(): 1}
@@ -85,7 +160,14 @@ def load_yaml(text: str, file: str) -> YamlSource:
 def load_yaml_file(path: str | Path) -> YamlSource:
     path = Path(path)
     try:
+        if path.stat().st_size > MAX_FILE_BYTES:
+            raise GraphError(f"the file is larger than {MAX_FILE_BYTES >> 20} MiB: not a "
+                             "pipeline file", file=str(path))
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise GraphError(f"cannot read pipeline file: {exc.strerror}", file=str(path)) from None
+    except UnicodeDecodeError as exc:
+        line = path.read_bytes()[: exc.start].count(b"\n") + 1
+        raise GraphError(f"not UTF-8 text (byte {exc.start})", file=str(path),
+                         line=line) from None
     return load_yaml(text, str(path))

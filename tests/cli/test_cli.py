@@ -183,3 +183,13 @@ def test_bench_frame_json_with_and_without_the_ui_overlay(shared_ctx, capsys, ui
     assert code == 0 and result["width"] == 64 and result["host_ms_median"] > 0
     assert ("viewer_ui" in result["gpu_ms"]) == ui
     assert "tonemap" in result["gpu_ms"]
+
+
+def test_set_values_that_do_not_parse_are_usage_errors(capsys):
+    pipeline = str(Path(__file__).resolve().parents[2] / "pipelines" / "raster.yaml")
+    for value in ("tonemap.exposure=[1, 2", "tonemap.exposure=!!python/object:os.system x",
+                  "tonemap.exposure={a: b"):
+        code, _, err = run(capsys, "graph", pipeline, "--set", value)
+        assert code == 2, err
+        assert "--set tonemap.exposure=" in err and "not a value" in err, err
+        assert "Traceback" not in err

@@ -71,8 +71,12 @@ class BufferStore:
     def _load(self, index: int, what: str) -> bytes:
         buf = self._doc.gltf.buffers[index]
         if buf.uri is not None:
+            length = buf.byteLength
+            if not isinstance(length, int) or isinstance(length, bool) or length < 0:
+                raise SceneError(f"{what}: byteLength must be a non-negative integer, "
+                                 f"not {length!r}")
             try:
-                return read_uri(buf.uri, self._doc.base_dir)
+                return read_uri(buf.uri, self._doc.base_dir, byte_length=length)
             except SceneError as exc:
                 raise SceneError(f"{what}: {exc}") from None
         if index == 0 and self._doc.glb_blob is not None:
