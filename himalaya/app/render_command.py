@@ -62,6 +62,10 @@ def run(args: argparse.Namespace) -> int:
     from himalaya.graph.executor import Job
 
     with open_renderer(args) as r:
+        if args.resource is not None and args.resource not in {x.name for x in r.plan.resources}:
+            names = ", ".join(sorted(x.name for x in r.plan.resources))
+            raise UsageError(f"--resource {args.resource}: the plan has no such resource "
+                             f"(it has {names})")
         # a job: a progress bar on a terminal, and persistent images made once it is done
         r.executor.run(Job(frames, name="render"), progress=sys.stderr.isatty())
         notes = r.path_tracing_notes(frames)

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping, Sequence
 from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from himalaya.graph.slots import Slot
 
@@ -14,6 +15,7 @@ if TYPE_CHECKING:
     from himalaya.graph.recording import FrameUpdate, PassRecording, PassSetup
 
 PassKind = Literal["graphics", "compute", "ray_tracing", "transfer"]
+FLOAT32_MAX = float(np.finfo(np.float32).max)
 
 
 class PassParams(BaseModel):
@@ -31,6 +33,22 @@ class PassParams(BaseModel):
 
     def structural_key(self) -> tuple[tuple[str, Any], ...]:
         return tuple((n, getattr(self, n)) for n in self.structural_fields())
+
+    @model_validator(mode="after")
+    def _finite_floats(self) -> PassParams:
+        """Every float reaches a shader as a float32: NaN, infinities and values past
+        its range are refused (a field may opt out with json_schema_extra non_finite)."""
+        for name, info in type(self).model_fields.items():
+            extra = info.json_schema_extra if isinstance(info.json_schema_extra, dict) else {}
+            if extra.get("non_finite"):
+                continue
+            value = getattr(self, name)
+            values = value if isinstance(value, tuple) else (value,)
+            for v in values:
+                if isinstance(v, float) and not (math.isfinite(v) and abs(v) <= FLOAT32_MAX):
+                    raise ValueError(f"{name} must be a finite float32 (|x| <= 3.4e38), "
+                                     f"not {v!r}")
+        return self
 
 
 def knob(default: Any, description: str, *, unit: str = "", **constraints: Any) -> Any:

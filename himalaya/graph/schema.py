@@ -16,6 +16,7 @@ from himalaya.graph.yaml_source import YamlSource, load_yaml, load_yaml_file
 
 NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 HISTORY_SUFFIX = ".history"
+MAX_IMAGE_SIZE = 16384  # texels on a side: what Vulkan devices are required to reach
 MAX_PASSES = 1024  # far beyond any frame; a bound on what a hostile file can make us do
 # pydantic appends the union member it tried to an error's location
 _UNION_TAGS = frozenset({"str", "float", "int", "bool", "tuple[int,int]", "RelativeSize",
@@ -49,7 +50,7 @@ class ResourceSpec(_Strict):
         "or {of: RESOURCE, scale: S}"
     )
     samples: Literal[1, 2, 4, 8] | None = None
-    layers: int | None = Field(None, ge=1)
+    layers: int | None = Field(None, ge=1, le=2048)
     mips: int | Literal["full"] | None = Field(
         None, description="mip count, or 'full' for a chain down to 1x1")
     cube: bool | None = Field(None, description="cube-compatible (layers a multiple of 6)")
@@ -66,6 +67,9 @@ class ResourceSpec(_Strict):
     def _size(cls, v: object) -> object:
         if isinstance(v, str) and v not in ("viewport", "half", "quarter"):
             raise ValueError("size must be 'viewport', 'half', 'quarter', a scale or [w, h]")
+        if isinstance(v, tuple) and not all(1 <= d <= MAX_IMAGE_SIZE for d in v):
+            raise ValueError(f"an image is 1 to {MAX_IMAGE_SIZE} texels wide and high, "
+                             f"not {v[0]}x{v[1]}")
         if isinstance(v, float | int) and not isinstance(v, bool) and not 0 < v <= 16:
             raise ValueError("a size scale must be in (0, 16]")
         return v
@@ -89,6 +93,20 @@ class PassSpec(_Strict):
             if not NAME.match(base):
                 raise ValueError(f"'{wired}' (slot {slot}) is not a valid resource name")
         return v
+
+
+class KnownSettings(BaseModel):
+    """The settings Himalaya's passes and executor read, checked where the file (or
+    --set settings.NAME) gives them; any other setting is free for when: expressions."""
+
+    model_config = ConfigDict(extra="allow")
+
+    msaa: Literal[1, 2, 4, 8] = 1
+    shadow_cascades: int = Field(4, ge=1, le=4)
+    aliasing: bool = True
+    jitter: bool = False
+    async_compute: bool = True
+    scene_draws: int = Field(1, ge=0)
 
 
 class PersistentSpec(_Strict):
@@ -150,7 +168,7 @@ def _from_source(source: YamlSource) -> PipelineDoc:
         for err in exc.errors():
             loc = tuple(p for p in err["loc"] if not str(p).startswith("function-"))
             loc = tuple(p for p in loc if p not in _UNION_TAGS)
-            msg = err["msg"]
+            msg = err["msg"].removeprefix("Value error, ")
             if err["type"] == "extra_forbidden":
                 msg = f"unknown field '{loc[-1]}'"
             elif err["type"] == "missing":

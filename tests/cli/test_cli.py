@@ -193,3 +193,9 @@ def test_set_values_that_do_not_parse_are_usage_errors(capsys):
         assert code == 2, err
         assert "--set tonemap.exposure=" in err and "not a value" in err, err
         assert "Traceback" not in err
+
+
+def test_render_of_an_unknown_resource_is_a_usage_error(capsys, tmp_path):
+    code, _, err = run(capsys, "render", "--size", "16x16", "--frames", "1",
+                       "--resource", "nosuch", "--output", str(tmp_path / "x.npy"))
+    assert code == 2 and "--resource nosuch: the plan has no such resource" in err, err

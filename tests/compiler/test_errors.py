@@ -279,3 +279,57 @@ def test_several_errors_reported_together():
         """, file="bad.yaml")
     text = str(info.value)
     assert "bad.yaml:4: passes.a.type" in text and "bad.yaml:5: passes.b.type" in text
+
+
+def test_known_settings_are_checked_where_the_file_gives_them():
+    err = error_of("""
+        pipeline: s
+        settings: {msaa: 2.5, shadow_cascades: 9}
+        passes:
+          a: {type: gen, writes: {out: x}}
+        outputs: [x]
+    """)
+    text = str(err)
+    assert "bad.yaml:3: settings.msaa: Input should be 1, 2, 4 or 8, not 2.5" in text
+    assert "settings.shadow_cascades" in text and "not 9" in text
+
+
+def test_a_when_comparison_of_unlike_types_names_its_line():
+    err = error_of("""
+        pipeline: w
+        settings: {level: 2}
+        passes:
+          a: {type: gen, when: "settings.level > 'high'", writes: {out: x}}
+        outputs: [x]
+    """)
+    assert_error(err, 5, "passes.a.when", "cannot compare 2 with 'high'")
+
+
+def test_float_params_are_finite_float32():
+    for bad in (".nan", ".inf", "1e39"):
+        err = error_of(f"""
+            pipeline: f
+            passes:
+              a: {{type: gen, params: {{strength: {bad}}}, writes: {{out: x}}}}
+            outputs: [x]
+        """)
+        assert "strength" in str(err), str(err)
+
+
+def test_image_sizes_and_layers_are_bounded():
+    err = error_of("""
+        pipeline: r
+        resources: {x: {size: [0, 8]}}
+        passes:
+          a: {type: gen, writes: {out: x}}
+        outputs: [x]
+    """)
+    assert_error(err, 3, "resources.x.size", "1 to 16384 texels")
+    err = error_of("""
+        pipeline: r
+        resources: {x: {size: 16}}
+        passes:
+          a: {type: gen, writes: {out: x}}
+        outputs: [x]
+    """, viewport=(4096, 2048))
+    assert_error(err, 3, "resources.x.size", "would be 65536x32768")

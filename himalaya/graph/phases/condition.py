@@ -11,7 +11,7 @@ from dataclasses import replace
 from typing import Any
 
 from himalaya.graph.errors import GraphErrors
-from himalaya.graph.expr import evaluate
+from himalaya.graph.expr import ExpressionError, evaluate
 from himalaya.graph.features import missing_reason
 from himalaya.graph.state import GraphState, Node, Use
 
@@ -25,7 +25,7 @@ def condition(state: GraphState) -> GraphState:
         made = [u.resource for u in n.uses if u.writes and u.resource in stored]
         if missing:
             culled[n.name] = f"requires {missing[0]}: {missing_reason(missing[0])}"
-        elif n.when is not None and not evaluate(n.when, features, state.settings):
+        elif n.when is not None and not _when(state, n):
             culled[n.name] = f"when: {state.doc.spec.passes[n.name].when} is false"
         elif made:
             culled[n.name] = (f"persistent '{made[0]}' is up to date (made before for this "
@@ -86,6 +86,14 @@ def condition(state: GraphState) -> GraphState:
     if errors:
         raise GraphErrors(errors)
     return state.with_(nodes=tuple(nodes), culled=culled)
+
+
+def _when(state: GraphState, n: Node) -> bool:
+    assert n.when is not None
+    try:
+        return evaluate(n.when, state.options.features, state.settings)
+    except ExpressionError as exc:
+        raise state.doc.error(("passes", n.name, "when"), str(exc)) from None
 
 
 def why_not_produced(state: GraphState, resource: str, culled: dict[str, str]) -> str:

@@ -13,7 +13,14 @@ from pydantic import ValidationError
 from himalaya.graph.errors import GraphError, GraphErrors
 from himalaya.graph.expr import ExpressionError, parse_when
 from himalaya.graph.registry import REGISTRY, PassRegistry
-from himalaya.graph.schema import PipelineDoc, RelativeSize, ResourceSpec, split_wiring
+from himalaya.graph.schema import (
+    MAX_IMAGE_SIZE,
+    KnownSettings,
+    PipelineDoc,
+    RelativeSize,
+    ResourceSpec,
+    split_wiring,
+)
 from himalaya.graph.slots import FULL_MIPS, ImageSpec, Size, Usage, mip_count
 from himalaya.graph.state import CompileOptions, Extent, GraphState, Node, ResourceDecl, Use
 from himalaya.graph.subresources import Selection, resolve
@@ -35,6 +42,7 @@ def validate(
     settings = {**spec.settings, **options.settings, **from_cli}
     errors: list[GraphError] = []
     nodes: list[Node] = []
+    _check_settings(doc, settings, errors)
 
     for name in options.overrides:
         if name not in spec.passes and not (name == "settings" and from_cli):
@@ -55,7 +63,7 @@ def validate(
         except ValidationError as exc:
             for err in exc.errors():
                 loc = (*base, "params", *(str(x) for x in err["loc"]))
-                msg = err["msg"]
+                msg = err["msg"].removeprefix("Value error, ")
                 if err["type"] == "extra_forbidden":
                     fields = ", ".join(cls.Params.model_fields) or "none"
                     msg = f"unknown parameter '{err['loc'][-1]}' (parameters: {fields})"
@@ -142,6 +150,19 @@ def validate(
     if errors:
         raise GraphErrors(errors)
     return GraphState(doc, options, settings, nodes=tuple(nodes), decls=decls, extents=extents)
+
+
+def _check_settings(doc: PipelineDoc, settings: dict[str, Any], errors: list[GraphError]) -> None:
+    """The settings passes read have types and ranges (msaa 1, 2, 4 or 8, ...): a wrong
+    one is refused here, naming its line, rather than truncated or crashing a pass."""
+    try:
+        KnownSettings.model_validate(settings)
+    except ValidationError as exc:
+        for err in exc.errors():
+            name = str(err["loc"][0]) if err["loc"] else "settings"
+            where = "" if name in doc.spec.settings else " (given on the command line)"
+            errors.append(doc.error(("settings", name),
+                                    f"{err['msg']}, not {err.get('input')!r}{where}"))
 
 
 def internal_resource(pass_name: str, slot: str) -> str:
@@ -257,6 +278,10 @@ def _extents(
             base = (base_extent.width, base_extent.height)
             follows = base_extent.viewport_relative
         w, h = img.size.resolve(viewport, base)
+        if max(w, h) > MAX_IMAGE_SIZE:
+            errors.append(doc.error(loc(name), f"'{name}' would be {w}x{h} at this viewport; "
+                                    f"images are at most {MAX_IMAGE_SIZE} on a side"))
+            return None
         mips = mip_count(img.mips, w, h)
         if mips > max(w, h).bit_length():
             errors.append(doc.error(loc(name), f"'{name}' asks for {mips} mips but is {w}x{h}, "
