@@ -29,6 +29,7 @@ procedural sky is in absolute cd/m^2.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -65,6 +66,27 @@ class HDRLoadError(ValueError):
 _RADIANCE_MAGIC = (b"#?RADIANCE", b"#?RGBE")
 
 
+MAX_HDR_PIXELS = 256 * 1024 * 1024  # a 32k x 8k panorama fits, a hostile header does not
+MIN_HDR_SIZE = (8, 4)  # an equirect smaller than this has no usable directions
+_RESOLUTION = re.compile(rb"^([-+])([XY]) (\d+) ([-+])([XY]) (\d+)$")
+
+
+def _hdr_resolution(path: Path) -> tuple[int, int]:
+    """(width, height) from the header's resolution line, before any pixel is decoded."""
+    with path.open("rb") as f:
+        head = f.read(64 * 1024)
+    end = head.find(b"\n\n")
+    if end < 0:
+        raise HDRLoadError(f"{path}: no end of the Radiance header")
+    line = head[end + 2:].split(b"\n", 1)[0].strip()
+    m = _RESOLUTION.match(line)
+    if m is None or m.group(2) == m.group(5):
+        raise HDRLoadError(f"{path}: no resolution line after the header "
+                           f"(found {line[:40]!r})")
+    first, second = int(m.group(3)), int(m.group(6))
+    return (second, first) if m.group(2) == b"Y" else (first, second)
+
+
 def load_hdr(path: str | Path) -> np.ndarray:
     """A Radiance .hdr (RGBE) image as float32 (H, W, 3) linear RGB radiance, row 0 at
     the top (for an equirect: +Y). Raises HDRLoadError (a ValueError) naming the file
@@ -72,6 +94,10 @@ def load_hdr(path: str | Path) -> np.ndarray:
     import cv2  # deferred: OpenCV takes ~90 ms to import and only loading needs it
 
     path = Path(path)
+    if str(path) in ("", "."):
+        raise HDRLoadError("no HDR file named (an empty path)")
+    if path.is_dir():
+        raise HDRLoadError(f"{path}: is a folder, not an HDR file")
     if not path.is_file():
         raise HDRLoadError(f"{path}: no such HDR file")
     with path.open("rb") as f:
@@ -79,12 +105,21 @@ def load_hdr(path: str | Path) -> np.ndarray:
     # OpenCV would happily decode a PNG or JPEG here; only RGBE data is radiance.
     if not head.startswith(_RADIANCE_MAGIC):
         raise HDRLoadError(f"{path}: not a Radiance .hdr file (no #?RADIANCE header)")
+    width, height = _hdr_resolution(path)
+    if width * height > MAX_HDR_PIXELS:
+        raise HDRLoadError(f"{path}: the header claims {width}x{height} pixels; at most "
+                           f"{MAX_HDR_PIXELS // 1_000_000} megapixels are read")
+    if width < MIN_HDR_SIZE[0] or height < MIN_HDR_SIZE[1]:
+        raise HDRLoadError(f"{path}: {width}x{height} is too small for an environment map "
+                           f"(at least {MIN_HDR_SIZE[0]}x{MIN_HDR_SIZE[1]})")
     # OpenCV prints its own decode errors to stderr; ours below name the file instead
     logging = cv2.utils.logging
     level = logging.getLogLevel()
     logging.setLogLevel(logging.LOG_LEVEL_SILENT)
     try:
         image = cv2.imread(str(path), cv2.IMREAD_ANYDEPTH | cv2.IMREAD_COLOR)
+    except cv2.error:
+        image = None
     finally:
         logging.setLogLevel(level)
     if image is None or image.dtype != np.float32 or image.ndim != 3 or image.shape[2] != 3:

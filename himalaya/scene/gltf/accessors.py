@@ -61,6 +61,9 @@ class AccessorReader:
         shape = TYPE_SHAPES.get(acc.type)
         if shape is None:
             raise SceneError(f"{what}: unknown type {acc.type!r}")
+        if acc.count is not None and (not isinstance(acc.count, int)
+                                      or isinstance(acc.count, bool)):
+            raise SceneError(f"{what}: count must be an integer (is {acc.count!r})")
         count = int(acc.count) if acc.count is not None else -1
         if count < 1:
             raise SceneError(f"{what}: count must be at least 1 (is {acc.count})")

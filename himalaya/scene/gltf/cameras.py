@@ -15,6 +15,9 @@ def read_camera(gltf: pygltflib.GLTF2, index: object, owner: str,
     cam = lookup(gltf.cameras, index, "camera", owner, "camera")
     what = label("camera", index, cam.name)
     with element(what):
+        if np.linalg.norm(world[:3, :3], axis=0).min() < 1e-12:
+            raise SceneError(f"{what}: its node's transform scales an axis to zero, so the "
+                             "camera has no orientation")
         transform = _rigid(world)
         if cam.type == "perspective" and cam.perspective is not None:
             p = cam.perspective

@@ -60,6 +60,7 @@ def _parse_json(data: bytes) -> pygltflib.GLTF2:
         ) from None
     if not isinstance(raw, dict) or not isinstance(raw.get("asset"), dict):
         raise SceneError("not a glTF file: the JSON has no 'asset' object")
+    _check_integers(raw)
     gltf = _quietly(lambda: pygltflib.GLTF2.from_json(text, infer_missing=True))
     assert gltf is not None  # from_json returns an object or raises
     return gltf
@@ -68,14 +69,47 @@ def _parse_json(data: bytes) -> pygltflib.GLTF2:
 def _parse_glb(data: bytes) -> pygltflib.GLTF2:
     if len(data) < 12:
         raise SceneError(f"truncated GLB: {len(data)} bytes, shorter than its header")
-    _, declared = struct.unpack_from("<II", data, 4)
+    version, declared = struct.unpack_from("<II", data, 4)
+    if version != 2:
+        raise SceneError(f"GLB version {version}; only version 2 (glTF 2.0) is supported")
     if declared > len(data):
         raise SceneError(f"truncated GLB: the header says {declared} bytes, the file has "
                          f"{len(data)}")
+    if len(data) >= 20:
+        length, kind = struct.unpack_from("<II", data, 12)
+        if kind == 0x4E4F534A:  # the JSON chunk comes first
+            try:
+                raw = json.loads(data[20:20 + length].decode("utf-8"))
+            except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+                raise SceneError(f"the GLB's JSON chunk is not valid JSON: {exc}") from None
+            if isinstance(raw, dict):
+                _check_integers(raw)
     gltf = _quietly(lambda: pygltflib.GLTF2.load_from_bytes(data))
     if gltf is None:
         raise SceneError("GLB without a JSON chunk")
     return gltf
+
+
+# integer fields pygltflib would coerce from strings or floats without a word
+_INTEGER_FIELDS = {
+    "accessors": ("count", "componentType", "byteOffset", "bufferView"),
+    "bufferViews": ("buffer", "byteLength", "byteOffset", "byteStride"),
+    "buffers": ("byteLength",),
+}
+
+
+def _check_integers(raw: dict) -> None:
+    for array, names in _INTEGER_FIELDS.items():
+        items = raw.get(array)
+        if not isinstance(items, list):
+            continue
+        for i, item in enumerate(items):
+            if not isinstance(item, dict):
+                continue
+            for name in names:
+                v = item.get(name)
+                if v is not None and (isinstance(v, bool) or not isinstance(v, int)):
+                    raise SceneError(f"{array}[{i}]: {name} must be an integer (is {v!r})")
 
 
 def _quietly(parse: Callable[[], pygltflib.GLTF2 | None]) -> pygltflib.GLTF2 | None:

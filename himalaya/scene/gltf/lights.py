@@ -41,6 +41,9 @@ def read_light(definitions: list[dict], index: object, owner: str,
             raise SceneError(f"{what}: unknown type {kind!r}")
         color = numbers(d.get("color"), 3, (1.0, 1.0, 1.0), what, "color")
         intensity = number(d.get("intensity"), 1.0, what, "intensity")
+        if intensity < 0.0 or min(color) < 0.0:
+            raise SceneError(f"{what}: intensity and color must not be negative "
+                             f"(intensity {intensity}, color {list(color)})")
         rng = d.get("range")
         rng = None if rng is None else number(rng, 0.0, what, "range")
         if rng is not None and rng <= 0.0:

@@ -30,6 +30,9 @@ def read_material(gltf: pygltflib.GLTF2, index: int) -> Material:
         strength = ((m.extensions or {}).get(_EMISSIVE_STRENGTH) or {}).get(
             "emissiveStrength", 1.0)
         strength = number(strength, 1.0, what, f"{_EMISSIVE_STRENGTH}.emissiveStrength")
+        if strength < 0.0 or min(emissive) < 0.0:
+            raise SceneError(f"{what}: emissiveFactor and emissiveStrength must not be "
+                             f"negative (factor {list(emissive)}, strength {strength})")
         alpha_mode = m.alphaMode or "OPAQUE"
         if alpha_mode not in _ALPHA_MODES:
             raise SceneError(f"{what}: unknown alphaMode {alpha_mode!r}")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pygltflib
 
 from himalaya.scene.gltf.accessors import AccessorReader
-from himalaya.scene.gltf.errors import element, label, lookup
+from himalaya.scene.gltf.errors import SceneError, element, label, lookup
 from himalaya.scene.gltf.materials import normal_texcoord
 from himalaya.scene.gltf.primitives import build_primitive
 from himalaya.scene.scene_data import Material, Mesh, Primitive
@@ -18,6 +18,8 @@ def build_mesh(gltf: pygltflib.GLTF2, reader: AccessorReader, index: int,
     what = label("mesh", index, mesh.name)
     primitives: list[Primitive] = []
     with element(what):
+        if not mesh.primitives:
+            raise SceneError(f"{what}: has no primitives (a mesh needs at least one)")
         for pi, prim in enumerate(mesh.primitives or []):
             pwhat = f"{what} primitive {pi}"
             material = None
