@@ -65,6 +65,9 @@ class PlanCache:
         structural = []
         for name, overrides in options.overrides.items():
             p = doc.spec.passes.get(name)
+            if p is None and "_" in name:  # a copy of a repeated pass: NAME_INDEX
+                template = doc.spec.passes.get(name.rsplit("_", 1)[0])
+                p = template if template is not None and template.repeat else None
             cls = self.registry.get(p.type) if p else None
             fields = cls.Params.structural_fields() if cls else ()
             chosen = {k: v for k, v in overrides.items() if k in fields}

@@ -8,7 +8,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
 from himalaya.graph.errors import GraphError, GraphErrors
 from himalaya.graph.subresources import Selection, parse_wiring
@@ -82,17 +89,22 @@ class PassSpec(_Strict):
     writes: dict[str, str] = Field(default_factory=dict)
     when: str | None = None
     queue: Literal["auto", "graphics", "async_compute"] = "auto"
+    repeat: dict[str, tuple[int | str, int | str]] | None = Field(None, description=(
+        "{INDEX: [first, last]}: the pass once per index value (himalaya.graph.repeat)"))
 
-    @field_validator("reads", "writes")
-    @classmethod
-    def _wiring(cls, v: dict[str, str]) -> dict[str, str]:
-        for slot, wired in v.items():
-            # the range after '@' is checked where the slot's line is known (validate)
-            res = wired.partition("@")[0]
-            base = res[: -len(HISTORY_SUFFIX)] if res.endswith(HISTORY_SUFFIX) else res
-            if not NAME.match(base):
-                raise ValueError(f"'{wired}' (slot {slot}) is not a valid resource name")
-        return v
+    @model_validator(mode="after")
+    def _wiring(self) -> PassSpec:
+        for section in (self.reads, self.writes):
+            for slot, wired in section.items():
+                # the range after '@' is checked where the slot's line is known (validate);
+                # a repeated pass's {expressions} are filled in before that
+                res = wired.partition("@")[0]
+                if self.repeat:
+                    res = re.sub(r"\{[^{}]*\}", "0", res)
+                base = res[: -len(HISTORY_SUFFIX)] if res.endswith(HISTORY_SUFFIX) else res
+                if not NAME.match(base):
+                    raise ValueError(f"'{wired}' (slot {slot}) is not a valid resource name")
+        return self
 
 
 class KnownSettings(BaseModel):

@@ -115,7 +115,7 @@ def test_barriers_name_one_mip_each(rendered):
     chain = [b for b in plan.barriers if b.resource == "chain"]
     assert chain and all(b.mips is not None and b.mips[1] == 1 for b in chain)
     # pass N reads mip i while pass N+1 writes mip i+1: one barrier per mip, none whole
-    down2 = [(b.mips, b.old_layout, b.new_layout) for b in chain if b.before == "down2"]
+    down2 = [(b.mips, b.old_layout, b.new_layout) for b in chain if b.before == "down_2"]
     assert sorted(down2) == [((1, 1), "GENERAL", "SHADER_READ_ONLY_OPTIMAL"),
                              ((2, 1), "UNDEFINED", "GENERAL")]
     data = json.loads(to_json(plan))
@@ -123,7 +123,7 @@ def test_barriers_name_one_mip_each(rendered):
     assert ranges == {(i, 1) for i in range(6)}
     assert all(b["layers"] == [0, 1] for b in data["barriers"] if b["resource"] == "chain")
     assert [p["name"] for p in data["passes"]][:7] == [
-        "pattern", "down0", "down1", "down2", "down3", "down4", "down5"]
+        "pattern", "down_0", "down_1", "down_2", "down_3", "down_4", "down_5"]
 
 
 @pytest.mark.parametrize("color, expect", [

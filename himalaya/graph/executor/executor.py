@@ -335,7 +335,7 @@ class Executor:
             raise KeyError(f"no pass '{pass_name}' in {self.doc.file}")
         merged = {**self.options.overrides.get(pass_name, {}), **values}
         params = node.cls.Params.model_validate(
-            {**self.doc.spec.passes[pass_name].params, **merged})
+            {**self._state.doc.spec.passes[pass_name].params, **merged})
         overrides = {**self.options.overrides, pass_name: merged}
         structural = set(values) & set(node.cls.Params.structural_fields())
         old = self.options
@@ -434,7 +434,7 @@ class Executor:
             node = nodes[planned.name]
             slots = {s.name: s for s in node.slots}
             params = node.cls.Params.model_validate(
-                {**self.doc.spec.passes[node.name].params,
+                {**self._state.doc.spec.passes[node.name].params,
                  **self.options.overrides.get(node.name, {})})
             # Passes are rebuilt with the plan: setup is cheap (pipelines are cached) and
             # must see structural parameters and attachment formats afresh.

@@ -13,6 +13,7 @@ from pydantic import ValidationError
 from himalaya.graph.errors import GraphError, GraphErrors
 from himalaya.graph.expr import ExpressionError, parse_when
 from himalaya.graph.registry import REGISTRY, PassRegistry
+from himalaya.graph.repeat import expand
 from himalaya.graph.schema import (
     MAX_IMAGE_SIZE,
     KnownSettings,
@@ -36,13 +37,17 @@ def _suggest(name: str, options: list[str]) -> str:
 def validate(
     doc: PipelineDoc, options: CompileOptions, registry: PassRegistry = REGISTRY
 ) -> GraphState:
-    spec = doc.spec
     # `--set settings.NAME=VALUE` arrives as overrides of a pass called "settings"
-    from_cli = options.overrides.get("settings", {}) if "settings" not in spec.passes else {}
-    settings = {**spec.settings, **options.settings, **from_cli}
+    from_cli = (options.overrides.get("settings", {})
+                if "settings" not in doc.spec.passes else {})
+    settings = {**doc.spec.settings, **options.settings, **from_cli}
     errors: list[GraphError] = []
     nodes: list[Node] = []
     _check_settings(doc, settings, errors)
+    if errors:
+        raise GraphErrors(errors)
+    doc = expand(doc, settings)  # repeated passes, one per index (himalaya.graph.repeat)
+    spec = doc.spec
 
     for name in options.overrides:
         if name not in spec.passes and not (name == "settings" and from_cli):
