@@ -13,7 +13,8 @@ counts down), each with ``{...}``
 in its wiring replaced by the value of the integer expression inside (the index, integer
 literals, ``settings.NAME``, ``+ - * //``); a parameter whose whole value is ``"{...}"``
 takes the number. The bounds may be such expressions too, so the chain's length can
-follow a setting. Errors in an expanded pass point at the template's lines.
+follow a setting; and any pass may use ``{settings.NAME ...}`` the same way. Errors in
+an expanded pass point at the template's lines.
 """
 
 from __future__ import annotations
@@ -77,16 +78,36 @@ def _fill(text: str, names: Mapping[str, int], settings: Mapping[str, Any]) -> s
     return _FIELD.sub(lambda m: str(evaluate(m.group(1), names, settings)), text)
 
 
+def _has_fields(p: PassSpec) -> bool:
+    """Whether a pass's wiring or a parameter holds a {...} to fill in."""
+    texts = [*p.reads.values(), *p.writes.values()]
+    return any(_FIELD.search(t) for t in texts) or any(
+        isinstance(v, str) and _FIELD.fullmatch(v) for v in p.params.values())
+
+
+def _filled(p: PassSpec, names: Mapping[str, int], settings: Mapping[str, Any]) -> PassSpec:
+    reads = {k: _fill(v, names, settings) for k, v in p.reads.items()}
+    writes = {k: _fill(v, names, settings) for k, v in p.writes.items()}
+    params = {k: (evaluate(v[1:-1], names, settings)
+                  if isinstance(v, str) and _FIELD.fullmatch(v) else v)
+              for k, v in p.params.items()}
+    return p.model_copy(update={"reads": reads, "writes": writes, "params": params,
+                                "repeat": None})
+
+
 def expand(doc: PipelineDoc, settings: Mapping[str, Any]) -> PipelineDoc:
     """The document with every repeated pass replaced by its copies (itself when none)."""
     spec = doc.spec
-    if not any(p.repeat for p in spec.passes.values()):
+    if not any(p.repeat or _has_fields(p) for p in spec.passes.values()):
         return doc
     passes: dict[str, PassSpec] = {}
     lines = dict(doc.source.lines)
     for name, p in spec.passes.items():
         if not p.repeat:
-            passes[name] = p
+            try:
+                passes[name] = _filled(p, {}, settings) if _has_fields(p) else p
+            except ValueError as exc:
+                raise doc.error(("passes", name), str(exc)) from None
             continue
         loc = ("passes", name, "repeat")
         if len(p.repeat) != 1:
@@ -106,17 +127,10 @@ def expand(doc: PipelineDoc, settings: Mapping[str, Any]) -> PipelineDoc:
             copy_name = f"{name}_{i}"
             if copy_name in spec.passes:
                 raise doc.error(loc, f"its copy '{copy_name}' has the name of another pass")
-            names = {var: i}
             try:
-                reads = {k: _fill(v, names, settings) for k, v in p.reads.items()}
-                writes = {k: _fill(v, names, settings) for k, v in p.writes.items()}
-                params = {k: (evaluate(v[1:-1], names, settings)
-                              if isinstance(v, str) and _FIELD.fullmatch(v) else v)
-                          for k, v in p.params.items()}
+                passes[copy_name] = _filled(p, {var: i}, settings)
             except ValueError as exc:
                 raise doc.error(("passes", name), f"{var} = {i}: {exc}") from None
-            passes[copy_name] = p.model_copy(update={
-                "reads": reads, "writes": writes, "params": params, "repeat": None})
             # an error in a copy names the template's lines
             prefix = ("passes", name)
             for key, line in doc.source.lines.items():

@@ -217,6 +217,9 @@ class Slot:
     mips: tuple[int, int | None] | None = None
     layers: tuple[int, int | None] | None = None
     internal: bool = False
+    # "array": a sampled slot on layers sees them as a 2D array even where the image is a
+    # cube (a shader reading faces as layers); "auto": a cube where it is one
+    view: Literal["auto", "array"] = "auto"
     # Whether the slot writes / reads the old contents: derived from the usage once, as
     # plain attributes, since the compiler asks for every use in every phase.
     writes: bool = field(init=False, repr=False, compare=False)

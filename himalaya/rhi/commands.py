@@ -84,6 +84,8 @@ class Commands:
         return list(vk.vkAllocateCommandBuffers(self.device, info))
 
     def free(self, queue: str, command_buffers: list[Any]) -> None:
+        if not command_buffers:
+            return  # a plan whose passes were all culled records nothing
         vk.vkFreeCommandBuffers(
             self.device,
             self.pools[self.queues[queue].family],

@@ -124,7 +124,7 @@ def test_warm_load_uploads_without_baking(
         raise AssertionError("a warm cache must not bake")
 
     monkeypatch.setattr(baker, "bake", no_bake)
-    monkeypatch.setattr("himalaya.scene.ibl.baker.BakeRecording", no_bake)
+    monkeypatch.setattr(baker, "_bake", no_bake)
     second = baker.bake_cached(equirect, tmp_path, **PARAMS)
     try:
         assert second.from_cache

@@ -27,15 +27,22 @@ FEATURES = frozenset({"directional_light", "punctual_lights", "alpha_mask", "alp
                       "environment", "ray_tracing"})
 
 
-def options(async_compute: bool) -> CompileOptions:
+def options(async_compute: bool, doc=None) -> CompileOptions:
+    from himalaya.graph.slots import ImageSpec, Size
+    from himalaya.graph.state import StoredImage
+
+    # what a pipeline imports (ibl_bake.yaml's equirect) is in the store, as in use
+    stored = {n: StoredImage(ImageSpec("rgba32f", Size.absolute(64, 32)), "test")
+              for n in (doc.spec.imports if doc is not None else [])}
     return CompileOptions(viewport=(96, 64), features=FEATURES, present=True,
-                          async_compute=async_compute, settings={"scene_draws": 10})
+                          async_compute=async_compute, settings={"scene_draws": 10},
+                          stored=stored)
 
 
 def plans(path: Path, async_compute: bool):
     """The composed plan without a pick, then with each displayable image picked."""
     doc = load_pipeline(path)
-    base = compile_plan(compose(doc, target_format="bgra8"), options(async_compute))
+    base = compile_plan(compose(doc, target_format="bgra8"), options(async_compute, doc))
     yield base
     for image in displayable_images(base):
         try:
@@ -43,7 +50,7 @@ def plans(path: Path, async_compute: bool):
         except ValueError:
             continue  # a format the view cannot sample (the picker says so)
         yield compile_plan(compose(doc, target_format="bgra8", pick=pick),
-                           options(async_compute))
+                           options(async_compute, doc))
 
 
 @pytest.mark.parametrize("path", PIPELINES, ids=lambda p: p.stem)

@@ -45,11 +45,14 @@ def slot_subrange(ps: PlannedSlot, image: Image) -> Subrange:
     return Subrange(mips[0], mips[1], layers[0], layers[1])
 
 
-def slot_view(image: Image, sub: Subrange, usage: Usage) -> Any:
+def slot_view(image: Image, sub: Subrange, usage: Usage, view: str = "auto") -> Any:
     """The view a slot binds: all of its range when sampled; its first mip for storage
     images and attachments, which take one mip (``rec.view`` reaches the others)."""
     whole = sub == Subrange(0, image.desc.mips, 0, image.desc.layers)
     if usage is Usage.SAMPLED:
+        if view == "array" and sub.layers > 1:
+            return image.subview(sub.mip, sub.mips, sub.layer, sub.layers,
+                                 view_type=vk.VK_IMAGE_VIEW_TYPE_2D_ARRAY)
         return image.view if whole else image.subview(sub.mip, sub.mips, sub.layer, sub.layers)
     if whole and sub.mips == 1 and not image.desc.cube:
         return image.view
@@ -92,7 +95,7 @@ def prepare_pass(
             wired[ps.slot] = obj
             if isinstance(obj, Image):
                 sub = subs[ps.slot] = slot_subrange(ps, obj)
-                view = slot_view(obj, sub, slot.usage)
+                view = slot_view(obj, sub, slot.usage, slot.view)
                 w, h, _ = obj.desc.mip_size(sub.mip)
                 views[ps.slot] = _Target(view, (w, h), sub.layers)
         if ps.binding is not None:

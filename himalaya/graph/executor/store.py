@@ -35,11 +35,15 @@ class _Entry:
     valid: bool = False
 
 
-def _usage(names: tuple[str, ...]) -> int:
+def _flags(names: tuple[str, ...]) -> int:
     out = 0
-    for n in set(names) | set(_ALWAYS):
+    for n in set(names):
         out |= getattr(vk, f"VK_IMAGE_USAGE_{n}_BIT")
     return out
+
+
+def _usage(names: tuple[str, ...]) -> int:
+    return _flags(tuple(names) + _ALWAYS)
 
 
 class PersistentStore:
@@ -78,7 +82,9 @@ class PersistentStore:
         if r.store == "stored":
             if entry is None or not entry.valid:
                 raise GraphError(f"'{r.name}' is not in the persistent store any more")
-            missing = _usage(r.usage) & ~entry.desc.usage
+            # what the plan's passes do with it (a read back after the frame is optional)
+            needed = _flags(tuple(u for u in r.usage if u != "TRANSFER_SRC"))
+            missing = needed & ~entry.desc.usage
             if missing:
                 raise GraphError(f"'{r.name}' was made without the usages this pipeline "
                                  f"needs ({', '.join(r.usage)}); make it again here")
@@ -99,6 +105,22 @@ class PersistentStore:
         self.ctx.commands.immediate(BarrierBatch([rest]).record)
         self._entries[r.name] = _Entry(handle, desc, r.key)
         return handle
+
+    def adopt(self, name: str, handle: ImageHandle, key: str) -> None:
+        """Keep an image made outside the graph (an uploaded texture, in STORE_LAYOUT) as
+        persistent ``name`` for content ``key``: pipelines can then import it. The store
+        owns it from now on."""
+        old = self._entries.get(name)
+        if old is not None and old.handle != handle:
+            self.ctx.wait_idle()
+            self.ctx.resources.destroy(old.handle)
+        desc = self.ctx.resources.image(handle).desc
+        self._entries[name] = _Entry(handle, desc, key, valid=True)
+
+    def take(self, name: str) -> ImageHandle:
+        """Hand image ``name`` over to the caller, who destroys it; the store forgets it."""
+        entry = self._entries.pop(name)
+        return entry.handle
 
     def mark_valid(self, name: str, key: str) -> None:
         """The image's contents are made for ``key`` (its producing frame has completed)."""

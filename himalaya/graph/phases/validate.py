@@ -236,6 +236,11 @@ def _declare_persistent(
                                     f"key (settings: {', '.join(settings) or 'none'})"))
             continue
         key = persistent_key(rname, decl.image, settings, spec.key, nodes)
+        # what the file imports is content too: another equirect makes another bake
+        inputs = sorted((n, options.stored[n].key) for n in doc.spec.imports
+                        if n in options.stored)
+        if inputs:
+            key = hashlib.blake2b(f"{key}{inputs}".encode(), digest_size=12).hexdigest()
         stored = options.stored.get(rname)
         up_to_date = stored is not None and stored.key == key
         decls[rname] = replace(decl, store="stored" if up_to_date else "persistent", key=key)

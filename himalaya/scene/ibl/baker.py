@@ -15,7 +15,6 @@ from himalaya.rhi.desc import ImageDesc
 from himalaya.scene.ibl import cache
 from himalaya.scene.ibl.images import IBL, IMAGE_NAMES, create_images, register
 from himalaya.scene.ibl.params import BakeParams
-from himalaya.scene.ibl.recording import SHADERS, BakeRecording
 from himalaya.scene.ibl.transfer import read_image, write_image
 
 if TYPE_CHECKING:
@@ -27,6 +26,19 @@ log = logging.getLogger("himalaya.ibl")
 FP16_MAX = 65504.0
 # Shared GLSL the bake shaders include; part of the cache key with the shaders themselves.
 _INCLUDES = ("common/brdf.glsl", "common/sampling.glsl", "ibl/cube.glsl", "ibl/vndf.glsl")
+_SHADERS = ("ibl/equirect_to_cube.comp", "ibl/downsample.comp", "ibl/irradiance.comp",
+            "ibl/prefilter.comp", "ibl/brdf_lut.comp")
+# the bake, as a graph (its passes are himalaya.passes.ibl)
+BAKE_PIPELINE = Path(__file__).resolve().parents[3] / "pipelines" / "ibl_bake.yaml"
+
+
+def bake_settings(params: BakeParams, subsamples: int) -> dict[str, int]:
+    """pipelines/ibl_bake.yaml's settings for ``params``."""
+    return {"cube_size": params.cube_size, "env_mips": params.environment_mips,
+            "specular_mips": params.specular_mips, "irradiance_size": params.irradiance_size,
+            "irradiance_source_mip": params.irradiance_source_mip, "samples": params.samples,
+            "lut_size": params.lut_size, "lut_samples": params.lut_samples,
+            "subsamples": subsamples}
 _MAX_SUBSAMPLES = 8
 
 
@@ -81,27 +93,33 @@ class IBLBaker:
         return self._bake(sanitize_equirect(equirect), params)
 
     def _bake(self, rgba: np.ndarray, params: BakeParams) -> IBL:
+        """Run pipelines/ibl_bake.yaml once on the uploaded map: every barrier is the
+        graph's; the four images it keeps (persistent) are then handed over to the IBL."""
+        from himalaya.graph.executor import Executor
+        from himalaya.graph.executor.store import PersistentStore
+        from himalaya.graph.state import CompileOptions
+
         ctx = self.ctx
         h, w = rgba.shape[:2]
         usage = vk.VK_IMAGE_USAGE_SAMPLED_BIT | vk.VK_IMAGE_USAGE_TRANSFER_DST_BIT
+        store = PersistentStore(ctx)  # this bake's own: its images go to the IBL
         source = ctx.resources.create_image("ibl.equirect", ImageDesc("rgba32f", w, h, usage=usage))
-        targets: dict[str, Any] | None = None
-        recording: BakeRecording | None = None
+        targets: dict[str, Any] = {}
         try:
             upload_image(ctx, source, rgba, "SHADER_READ_ONLY_OPTIMAL")
-            targets = create_images(ctx, params, "baked")
-            subsamples = _subsamples(w, params.cube_size)
-            recording = BakeRecording(ctx, params, source, targets, subsamples)
-            ctx.commands.immediate(recording.record)
+            store.adopt("equirect", source, "upload")
+            settings = bake_settings(params, _subsamples(w, params.cube_size))
+            options = CompileOptions(viewport=(1, 1), settings=settings)
+            with Executor(ctx, BAKE_PIPELINE, options, store=store) as ex:
+                ex.render_frame()
+            for name in IMAGE_NAMES:
+                targets[name] = store.take(name)
         except Exception:
-            if targets is not None:
-                for handle in targets.values():
-                    ctx.resources.destroy(handle)
+            for handle in targets.values():
+                ctx.resources.destroy(handle)
             raise
         finally:
-            if recording is not None:
-                recording.destroy()
-            ctx.resources.destroy(source)
+            store.destroy()
         return register(ctx, targets, params, from_cache=False)
 
     def bake_cached(
@@ -143,4 +161,6 @@ class IBLBaker:
 
     def _shader_sources(self) -> list[bytes]:
         root = self.ctx.shaders.root
-        return [(root / rel).read_bytes() for rel in (*SHADERS, *_INCLUDES)]
+        # the pipeline file is part of the bake too
+        return [(root / rel).read_bytes() for rel in (*_SHADERS, *_INCLUDES)] + [
+            BAKE_PIPELINE.read_bytes()]

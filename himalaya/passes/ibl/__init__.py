@@ -1,0 +1,6 @@
+"""The IBL bake as graph passes (pipelines/ibl_bake.yaml): an equirect environment to the
+cube chain, its irradiance, the GGX-prefiltered mips and the split-sum BRDF LUT."""
+
+from himalaya.passes.ibl import brdf_lut, env_downsample, irradiance, prefilter, to_cube
+
+__all__ = ["brdf_lut", "env_downsample", "irradiance", "prefilter", "to_cube"]

@@ -1,0 +1,31 @@
+"""One mip of the environment cube from the mip above, weighting the four texels by their
+solid angle (wire src to environment@mip{m - 1} and dst to environment@mip{m})."""
+
+from __future__ import annotations
+
+import struct
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from himalaya.graph.pass_api import Pass, PassParams
+from himalaya.graph.recording import PassRecording, PassSetup
+from himalaya.graph.registry import register_pass
+from himalaya.graph.slots import Slot, storage_read, storage_write
+
+
+@register_pass("ibl_downsample")
+class CubeDownsample(Pass):
+    kind = "compute"
+
+    @classmethod
+    def declare(cls, params: PassParams, settings: Mapping[str, Any]) -> Sequence[Slot]:
+        return [storage_read("src"), storage_write("dst")]
+
+    def setup(self, setup: PassSetup) -> None:
+        self.pipeline = setup.compute("ibl/downsample.comp", push_constant_size=4)
+
+    def record(self, rec: PassRecording) -> None:
+        n = rec.extent("dst")[0]
+        rec.bind(self.pipeline)
+        rec.push_constants(self.pipeline, struct.pack("<I", n))
+        rec.dispatch(-(-n // 8), -(-n // 8), 6)

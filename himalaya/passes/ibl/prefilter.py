@@ -1,0 +1,43 @@
+"""One mip of the GGX-prefiltered cube: the environment (its whole mip chain, filtered
+importance sampling) convolved with the lobe of perceptual roughness
+mip / (specular_mips - 1). Wire prefiltered to prefiltered@mip{m} and pass mip: "{m}"."""
+
+from __future__ import annotations
+
+import struct
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from himalaya.graph.pass_api import Pass, PassParams, knob
+from himalaya.graph.recording import PassRecording, PassSetup
+from himalaya.graph.registry import register_pass
+from himalaya.graph.slots import Slot, sampled, storage_write
+
+
+@register_pass("ibl_prefilter")
+class Prefilter(Pass):
+    kind = "compute"
+
+    class Params(PassParams):
+        mip: int = knob(1, "the prefiltered mip this pass writes", ge=1, le=14)
+        specular_mips: int = knob(6, "mips of the prefiltered cube (roughness 1 is the "
+                                  "last)", ge=2, le=14)
+        samples: int = knob(256, "GGX samples per texel", ge=1, le=65536)
+
+    @classmethod
+    def declare(cls, params: PassParams, settings: Mapping[str, Any]) -> Sequence[Slot]:
+        return [sampled("environment", sampler="linear_clamp"), storage_write("prefiltered")]
+
+    def setup(self, setup: PassSetup) -> None:
+        self.pipeline = setup.compute("ibl/prefilter.comp", push_constant_size=20)
+
+    def record(self, rec: PassRecording) -> None:
+        p = self.params
+        assert isinstance(p, Prefilter.Params)
+        n = rec.extent("prefiltered")[0]
+        env = rec.subresource("environment")
+        rec.bind(self.pipeline)
+        rec.push_constants(self.pipeline, struct.pack(
+            "<2I3f", n, p.samples, p.mip / (p.specular_mips - 1),
+            float(rec.extent("environment")[0]), float(env.mips - 1)))
+        rec.dispatch(-(-n // 8), -(-n // 8), 6)
