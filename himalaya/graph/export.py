@@ -46,7 +46,7 @@ def to_text(plan: Plan) -> str:
                 extra += f" (memory shared: group {r.alias_group})"
         else:
             extra = f"buffer {r.bytes} B ({r.size})"
-        lines.append(f"  {r.name:<20} {r.kind:<10} {extra}")
+        lines.append(f"  {r.name:<20} {r.lifetime:<10} {extra}")
     m = plan.memory
     lines.append(f"image memory: {m.image_bytes / 2**20:.1f} MiB, "
                  f"{m.image_bytes_aliased / 2**20:.1f} MiB with aliasing"
@@ -94,7 +94,7 @@ def to_dot(plan: Plan) -> str:
             f"fontcolor=grey50, label={_q(c.name + NL + c.type + NL + 'culled: ' + c.reason)}];"
         )
     for r in plan.resources:
-        label = f"{r.name}{NL}{r.format or 'buffer'} ({r.kind})"
+        label = f"{r.name}{NL}{r.format or 'buffer'} ({r.lifetime})"
         out.append(f"  {_q('res:' + r.name)} [shape=ellipse, label={_q(label)}];")
     for p in plan.passes:
         for s in p.slots:

@@ -46,7 +46,8 @@ class CulledPass:
 class Resource:
     name: str
     type: str  # image | buffer
-    kind: str  # imported | persistent | managed | temporal | fixed
+    # how long it lives: imported | persistent | managed | temporal | fixed
+    lifetime: str
     format: str | None
     size: str  # the size class as written: viewport, viewport*0.5, 256x256, 4096 B
     width: int
@@ -73,7 +74,7 @@ class Resource:
     # the memory it shares with other images whose lifetimes do not overlap (an index
     # into Plan.memory.groups), and its (first, last) level in the frame
     alias_group: int | None = None
-    lifetime: tuple[int, int] | None = None
+    levels: tuple[int, int] | None = None
     # "persistent": kept in the executor's PersistentStore across plans (written this
     # frame), "stored": read from it; with the content key it was made for
     store: str = ""
@@ -119,7 +120,8 @@ class Barrier:
     dst_access: str
     old_layout: str | None
     new_layout: str | None
-    kind: str = "barrier"  # barrier | release | acquire
+    # a queue-family ownership transfer's half: none | release | acquire
+    ownership: str = "none"
     src_queue: str | None = None
     dst_queue: str | None = None
     # the subresources it covers, (base, count); None: every mip / every layer
@@ -134,7 +136,8 @@ class Barrier:
                 res += f" {name} {base}" if count == 1 else \
                     f" {name}s {base}-{base + count - 1}"
         lay = f" {self.old_layout}->{self.new_layout}" if self.new_layout else ""
-        q = f" {self.kind} {self.src_queue}->{self.dst_queue}" if self.kind != "barrier" else ""
+        q = (f" {self.ownership} {self.src_queue}->{self.dst_queue}"
+             if self.ownership != "none" else "")
         return (
             f"before {self.before or '(end of frame)'}: {res}{lay} "
             f"[{self.src_stage}/{self.src_access} -> {self.dst_stage}/{self.dst_access}]{q}"
@@ -181,11 +184,11 @@ class Plan:
         """The image that reuses ``name``'s memory after its last use in the frame (so
         reading ``name`` back after the frame would read that one), or None."""
         r = self.resource(name)
-        if r.alias_group is None or r.lifetime is None:
+        if r.alias_group is None or r.levels is None:
             return None
         for other in self.memory.groups[r.alias_group]:
             o = self.resource(other)
-            if o.lifetime is not None and o.lifetime[0] > r.lifetime[1]:
+            if o.levels is not None and o.levels[0] > r.levels[1]:
                 return other
         return None
 
@@ -213,7 +216,7 @@ class Plan:
     def barriers_before(self, level: int, queue: str = "graphics") -> list[Barrier]:
         return [
             b for b in self.barriers
-            if b.level == level and b.queue == queue and b.kind != "release"
+            if b.level == level and b.queue == queue and b.ownership != "release"
         ]
 
     def _ranges(self, b: Barrier) -> dict[str, list[int] | None]:
@@ -246,7 +249,7 @@ class Plan:
                 {
                     "name": r.name,
                     "type": r.type,
-                    "kind": r.kind,
+                    "lifetime": r.lifetime,
                     "format": r.format,
                     "size": [r.width, r.height] if r.type == "image" else r.bytes,
                     "size_class": r.size,
@@ -273,7 +276,7 @@ class Plan:
                     "dst_access": b.dst_access,
                     "old_layout": b.old_layout,
                     "new_layout": b.new_layout,
-                    "kind": b.kind,
+                    "ownership": b.ownership,
                     "src_queue": b.src_queue,
                     "dst_queue": b.dst_queue,
                     **self._ranges(b),

@@ -185,6 +185,6 @@ class GraphState:
         for i, level in enumerate(self.levels):
             lines.append(f"  level {i}: {', '.join(level)}")
         for r in self.resources.values():
-            lines.append(f"  resource {r.name}: {r.kind} {r.format or 'buffer'}")
+            lines.append(f"  resource {r.name}: {r.lifetime} {r.format or 'buffer'}")
         lines.extend(f"  barrier {b.describe()}" for b in self.barriers)
         return "\n".join(lines)

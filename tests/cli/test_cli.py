@@ -40,7 +40,7 @@ def test_graph_json_has_the_documented_keys(capsys):
     assert code == 0
     plan = json.loads(out)
     assert {"name", "type", "level", "queue"} <= set(plan["passes"][0])
-    assert {"name", "kind", "format", "size", "samples", "layers"} <= set(plan["resources"][0])
+    assert {"name", "lifetime", "format", "size", "samples", "layers"} <= set(plan["resources"][0])
     assert {"before", "resource", "src_stage", "dst_stage", "src_access", "dst_access",
             "old_layout", "new_layout"} <= set(plan["barriers"][0])
     levels = {p["name"]: p["level"] for p in plan["passes"]}

@@ -27,7 +27,7 @@ def test_images_whose_lifetimes_do_not_overlap_share_memory():
     assert plan.memory.groups == (("x", "z"),)
     assert plan.resource("x").alias_group == plan.resource("z").alias_group == 0
     assert plan.resource("y").alias_group is None and plan.resource("w").alias_group is None
-    assert plan.resource("x").lifetime == (0, 1) and plan.resource("z").lifetime == (2, 3)
+    assert plan.resource("x").levels == (0, 1) and plan.resource("z").levels == (2, 3)
     one = 64 * 32 * 8  # rgba16f
     assert plan.memory.image_bytes == 4 * one
     assert plan.memory.image_bytes_aliased == 3 * one

@@ -165,7 +165,7 @@ def test_history_reads_alternate_roles():
         ("acc", "accum.history", CS, CS, W, R_SAMPLED, "GENERAL", RO),
     ]
     r = plan.resource("accum")
-    assert r.kind == "temporal"
+    assert r.lifetime == "temporal"
     assert "TRANSFER_DST" in r.usage  # cleared before the first frame
 
 
@@ -184,7 +184,7 @@ def test_present_waits_for_acquire_and_ends_in_present_layout():
         (None, "COLOR_ATTACHMENT_OUTPUT", "NONE", "COLOR_ATTACHMENT_WRITE", "NONE",
          "COLOR_ATTACHMENT_OPTIMAL", "PRESENT_SRC_KHR", -1),
     ]
-    assert plan.resource("out").kind == "imported"
+    assert plan.resource("out").lifetime == "imported"
     assert plan.resource("out").final_layout == "PRESENT_SRC_KHR"
 
 

@@ -35,7 +35,7 @@ def test_requires_kept_with_feature():
     plan = compile_yaml(SHADOWED, features=frozenset({"directional_light"}))
     assert "shadows" not in culled(plan)
     shadow = plan.resource("shadow_map")
-    assert (shadow.kind, shadow.width, shadow.layers) == ("fixed", 512, 4)
+    assert (shadow.lifetime, shadow.width, shadow.layers) == ("fixed", 512, 4)
 
 
 def test_culled_input_propagates_with_chain_of_reasons():

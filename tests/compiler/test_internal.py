@@ -21,8 +21,8 @@ PIPELINE = """
 def test_internal_resources_are_created_and_sized_by_the_graph():
     plan = compile_yaml(PIPELINE, viewport=(64, 32))
     tmp, counts = plan.resource("s:tmp"), plan.resource("s:counts")
-    assert (tmp.width, tmp.height, tmp.kind, tmp.format) == (32, 16, "managed", "rgba16f")
-    assert (counts.type, counts.bytes, counts.kind) == ("buffer", 256, "fixed")
+    assert (tmp.width, tmp.height, tmp.lifetime, tmp.format) == (32, 16, "managed", "rgba16f")
+    assert (counts.type, counts.bytes, counts.lifetime) == ("buffer", 256, "fixed")
     assert tmp.writers == ("s",) and tmp.readers == ()
     slots = {s.slot: s.resource for s in plan.pass_("s").slots}
     assert slots["tmp"] == "s:tmp" and slots["counts"] == "s:counts"

@@ -33,7 +33,7 @@ def brief(plan, resource):
 def test_making_a_persistent_image():
     plan = compile_yaml(MAKE)
     r = plan.resource("kept")
-    assert (r.kind, r.store) == ("persistent", "persistent") and r.key
+    assert (r.lifetime, r.store) == ("persistent", "persistent") and r.key
     assert brief(plan, "kept") == [
         # whatever came before in the store's layout; the writer starts it afresh
         ("a", "ALL_COMMANDS", CS, "NONE", W, "UNDEFINED", "GENERAL"),
@@ -47,13 +47,13 @@ def test_an_up_to_date_image_culls_its_writers():
     stored = {"kept": StoredImage(ImageSpec("rgba16f", Size.absolute(r.width, r.height)),
                                   r.key)}
     plan = compile_yaml(MAKE, stored=stored)
-    assert plan.resource("kept").kind == "imported"
+    assert plan.resource("kept").lifetime == "imported"
     culled = {c.name: c.reason for c in plan.culled}
     assert culled == {"a": "persistent 'kept' is up to date (made before for this content)"}
     assert brief(plan, "kept") == []  # read where it rests, nothing pending
     # another content (a setting of the key, a parameter of a writer) makes it again
     other = compile_yaml(MAKE, stored=stored, settings={"env": "b"})
-    assert other.resource("kept").kind == "persistent"
+    assert other.resource("kept").lifetime == "persistent"
     changed = compile_yaml(MAKE, stored=stored, overrides={"a": {"strength": 2.0}})
     assert changed.resource("kept").key != r.key
 
@@ -68,7 +68,7 @@ def test_importing_by_name_and_a_read_in_another_layout():
         outputs: [y]
     """, stored=stored)
     r = plan.resource("kept")
-    assert (r.kind, r.width, r.height) == ("imported", 16, 16)
+    assert (r.lifetime, r.width, r.height) == ("imported", 16, 16)
     assert brief(plan, "kept") == [
         ("b", "NONE", CS, "NONE", "SHADER_STORAGE_READ", RO, "GENERAL"),
         # handed back to the store's layout at the end of the frame

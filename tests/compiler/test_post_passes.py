@@ -42,7 +42,7 @@ def test_upsample_declaration_reads_and_writes_dst_in_place():
 def test_mip_chain_example_is_one_image_of_six_mips():
     plan = compile_plan(load_pipeline(EXAMPLE), CompileOptions(viewport=(256, 128)))
     chain = plan.resource("chain")
-    assert (chain.width, chain.height, chain.mips, chain.kind) == (128, 64, 6, "managed")
+    assert (chain.width, chain.height, chain.mips, chain.lifetime) == (128, 64, 6, "managed")
     assert len(plan.levels) == 14  # every level waits for the one above or below it
     assert all(b.mips is not None and b.mips[1] == 1
                for b in plan.barriers if b.resource == "chain")

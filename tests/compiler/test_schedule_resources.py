@@ -142,8 +142,8 @@ def test_async_compute_overlaps_graphics_with_semaphores_and_transfers():
         ("async_compute", (0,), ("noise",), []),
         ("graphics", (1,), ("join",), [("async_compute", 1)]),
     ]
-    ao = [b for b in plan.barriers if b.resource == "ao" and b.kind != "barrier"]
-    assert [(b.kind, b.queue, b.level, b.src_queue, b.dst_queue, b.old_layout, b.new_layout,
+    ao = [b for b in plan.barriers if b.resource == "ao" and b.ownership != "none"]
+    assert [(b.ownership, b.queue, b.level, b.src_queue, b.dst_queue, b.old_layout, b.new_layout,
              b.src_stage, b.dst_stage, b.src_access, b.dst_access) for b in ao] == [
         ("release", "async_compute", 0, "async_compute", "graphics", "GENERAL",
          "SHADER_READ_ONLY_OPTIMAL", "COMPUTE_SHADER", "NONE", "SHADER_STORAGE_WRITE", "NONE"),
@@ -151,7 +151,7 @@ def test_async_compute_overlaps_graphics_with_semaphores_and_transfers():
          "SHADER_READ_ONLY_OPTIMAL", "NONE", "COMPUTE_SHADER", "NONE", "SHADER_SAMPLED_READ"),
     ]
     # next frame: ao's contents are discarded, so it moves back without a transfer
-    first = [b for b in plan.barriers if b.resource == "ao" and b.kind == "barrier"]
+    first = [b for b in plan.barriers if b.resource == "ao" and b.ownership == "none"]
     assert [(b.queue, b.before, b.old_layout, b.new_layout, b.src_stage) for b in first] == [
         ("async_compute", "noise", "UNDEFINED", "GENERAL", "NONE"),
     ]
@@ -180,7 +180,7 @@ def test_resource_kinds():
           k: {type: load_filter, reads: {src: fixed}, writes: {out: out2}}
         outputs: [out, out2]
     """, viewport=(64, 32))
-    kinds = {r.name: (r.kind, r.width, r.height) for r in plan.resources}
+    kinds = {r.name: (r.lifetime, r.width, r.height) for r in plan.resources}
     assert kinds == {
         "fixed": ("fixed", 64, 64),
         "full": ("managed", 64, 32),

@@ -184,9 +184,9 @@ def test_size_relative_to_another_image_and_full_mips():
     half, quarter = plan.resource("half"), plan.resource("quarter")
     assert (half.width, half.height, half.mips) == (50, 30, 6)
     assert (quarter.width, quarter.height) == (25, 15)
-    assert half.size == "x*0.5" and half.kind == quarter.kind == "managed"
+    assert half.size == "x*0.5" and half.lifetime == quarter.lifetime == "managed"
     tiny = plan.resource("tiny")
-    assert (tiny.width, tiny.height, tiny.kind) == (10, 2, "fixed")
+    assert (tiny.width, tiny.height, tiny.lifetime) == (10, 2, "fixed")
 
 
 # ---- errors

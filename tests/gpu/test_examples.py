@@ -86,7 +86,7 @@ def noise(w: int, h: int, frame: int) -> np.ndarray:
 def test_temporal_history_is_a_running_mean(vk_ctx):
     w, h, frames = 32, 24, 6
     with executor(vk_ctx, "temporal", size=(w, h)) as ex:
-        assert ex.plan.resource("accum").kind == "temporal"
+        assert ex.plan.resource("accum").lifetime == "temporal"
         ex.render(frames)
         accum = ex.readback("accum")[..., 0]
     expected = np.mean([noise(w, h, f) for f in range(frames)], axis=0)

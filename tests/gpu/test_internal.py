@@ -62,7 +62,7 @@ def test_internal_scratch_on_the_gpu(vk_ctx):
 
     with Executor(vk_ctx, parse_pipeline(PIPELINE, "two_step.yaml"),
                   CompileOptions(viewport=(32, 16))) as ex:
-        assert ex.plan.resource("twice:scratch").kind == "managed"
+        assert ex.plan.resource("twice:scratch").lifetime == "managed"
         ex.render(3)
         pattern = ex.readback("pattern")
         doubled = ex.readback("doubled")

@@ -50,9 +50,9 @@ def test_a_job_makes_persistent_images_when_done(vk_ctx):
             run.step()
             run.step()
             # within the job the writer keeps running
-            assert ex.plan.resource("baked").kind == "persistent"
+            assert ex.plan.resource("baked").lifetime == "persistent"
             run.finish()
-            assert ex.plan.resource("baked").kind == "imported"
+            assert ex.plan.resource("baked").lifetime == "imported"
             assert "baked" in store.stored()
     finally:
         store.destroy()

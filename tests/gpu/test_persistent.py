@@ -45,10 +45,10 @@ def test_made_once_kept_and_imported(vk_ctx):
     store = PersistentStore(vk_ctx)
     try:
         with Executor(vk_ctx, PIPELINE, CompileOptions(viewport=(64, 64)), store=store) as ex:
-            assert ex.plan.resource("baked").kind == "persistent"
+            assert ex.plan.resource("baked").lifetime == "persistent"
             ex.render_frame()
             # the frame made it: the plan is rebuilt without its writer
-            assert ex.plan.resource("baked").kind == "imported"
+            assert ex.plan.resource("baked").lifetime == "imported"
             culled = {c.name: c.reason for c in ex.plan.culled}
             assert "up to date" in culled["bake"]
             ex.render(2)
@@ -59,14 +59,14 @@ def test_made_once_kept_and_imported(vk_ctx):
             ex.render_frame()
             # a parameter of the writer is part of the content: it runs again
             ex.set_params("bake", color_b=(0.0, 1.0, 0.0, 1.0))
-            assert ex.plan.resource("baked").kind == "persistent"
+            assert ex.plan.resource("baked").lifetime == "persistent"
             ex.render_frame()
-            assert ex.plan.resource("baked").kind == "imported"
+            assert ex.plan.resource("baked").lifetime == "imported"
             np.testing.assert_allclose(ex.readback("baked"), checker((0, 1, 0, 1)), atol=1e-3)
         # another pipeline imports it by name
         doc = parse_pipeline(IMPORT, "reader.yaml")
         with Executor(vk_ctx, doc, CompileOptions(viewport=(64, 64)), store=store) as ex:
-            assert ex.plan.resource("baked").kind == "imported"
+            assert ex.plan.resource("baked").lifetime == "imported"
             ex.render(2)
             hdr = ex.readback("hdr")
         np.testing.assert_allclose(hdr, 2 * checker((0, 1, 0, 1)), atol=2e-3)

@@ -53,7 +53,7 @@ def test_light_grid_is_sized_by_tiles():
     plan = compile_plan(RASTER, CompileOptions(viewport=(100, 40), features=FULL,
                                                settings={"scene_draws": 1}))
     assert plan.resource("light_grid").bytes == 7 * 3 * 64 * 4
-    assert plan.resource("light_grid").kind == "managed"
+    assert plan.resource("light_grid").lifetime == "managed"
 
 
 def test_no_masked_materials_drops_the_masked_prepass():
@@ -92,7 +92,7 @@ def test_msaa_settings(msaa):
 def test_shadow_map_is_a_cascade_array():
     plan = plan_for(FULL, shadow_cascades=3)
     r = plan.resource("shadow_map")
-    assert (r.format, r.layers, r.width, r.kind) == ("d32f", 3, 2048, "fixed")
+    assert (r.format, r.layers, r.width, r.lifetime) == ("d32f", 3, 2048, "fixed")
 
 
 def test_default_scene_features_keep_the_shadowed_graph():

@@ -72,7 +72,7 @@ def test_every_barrier_is_recorded_by_exactly_one_segment(path, async_compute):
 def test_the_overlay_runs_last_alone_and_presents(path):
     for plan in plans(path, async_compute=False):
         assert plan.levels[-1] == (UI_PASS,)
-        assert plan.resource(SWAPCHAIN).kind == "imported"
+        assert plan.resource(SWAPCHAIN).lifetime == "imported"
         assert plan.resource(SWAPCHAIN).final_layout == "PRESENT_SRC_KHR"
         assert [s.passes for s in plan.segments if s.dynamic] == [(UI_PASS,)]
 

@@ -135,7 +135,7 @@ def test_a_history_view_compiles_as_a_temporal_read():
                                        "temporal_views.yaml"), options())
     slot = source_slot(plan, "accum.history")
     assert (slot.resource, slot.history, slot.usage) == ("accum", True, "sampled")
-    assert plan.resource("accum").kind == "temporal"
+    assert plan.resource("accum").lifetime == "temporal"
     # radiance for the tonemap; metered only as far as that tonemap meters it
     assert source_params(plan, "accum.history")["metered"]
     params_of = {"tonemap": {"metered": False}}.__getitem__

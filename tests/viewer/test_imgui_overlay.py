@@ -65,7 +65,7 @@ def test_declaration_slots_usages_and_format():
             "background": ("ldr", "sampled"), "target": ("screen", "color_attachment")}
         screen = plan.resource("screen")
         assert screen.format == fmt and (screen.width, screen.height) == (64, 32)
-        assert screen.kind == ("imported" if present else "managed")
+        assert screen.lifetime == ("imported" if present else "managed")
         assert screen.final_layout == ("PRESENT_SRC_KHR" if present
                                        else "COLOR_ATTACHMENT_OPTIMAL")
         # recorded every frame, in a segment of its own; the rest is replayed

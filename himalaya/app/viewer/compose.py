@@ -48,7 +48,7 @@ def displayable_images(plan: Plan) -> list[str]:
         if r.type != "image" or r.name in (SWAPCHAIN, PICKED):
             continue
         out.append(r.name)
-        if r.kind == "temporal":
+        if r.lifetime == "temporal":
             out.append(f"{r.name}.history")
     return out
 

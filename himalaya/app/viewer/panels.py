@@ -219,7 +219,7 @@ class Panels:
             imgui.tree_pop()
         if imgui.tree_node("resources"):
             for r in plan.resources:
-                imgui.text(f"{r.name}: {r.kind} {r.type}, {_describe(r)}")
+                imgui.text(f"{r.name}: {r.lifetime} {r.type}, {_describe(r)}")
             imgui.tree_pop()
 
     def _picker(self, plan: Any) -> None:

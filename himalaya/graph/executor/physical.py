@@ -56,9 +56,9 @@ class PhysicalResources:
             for r, h in zip(members, handles, strict=True):
                 self.by_name[r.name] = PhysicalResource(r, (h,))
         for r in plan.resources:
-            if (r.kind == "imported" and not r.store) or r.name in self.by_name:
+            if (r.lifetime == "imported" and not r.store) or r.name in self.by_name:
                 continue
-            count = 2 if r.kind == "temporal" else 1
+            count = 2 if r.lifetime == "temporal" else 1
             families: tuple[int, ...] = ()
             if r.sharing == "concurrent":
                 families = tuple(sorted({q.family for q in ctx.queues.values()}))
@@ -102,7 +102,7 @@ class PhysicalResources:
             r = phys.plan
             if r.type != "image" or r.store:
                 continue  # the store made its images ready
-            temporal = r.kind == "temporal"
+            temporal = r.lifetime == "temporal"
             # an image used in pieces enters the frame with a layout per piece
             pieces = [(p.entry_layouts, {"base_mip": p.mips[0], "mip_count": p.mips[1],
                                          "base_layer": p.layers[0], "layer_count": p.layers[1]})
@@ -139,7 +139,7 @@ class PhysicalResources:
 
     def destroy(self) -> None:
         for name, phys in self.by_name.items():
-            if phys.plan.kind == "imported" or name in self._borrowed:
+            if phys.plan.lifetime == "imported" or name in self._borrowed:
                 continue  # its owner (the swapchain, the store) destroys it
             for h in phys.handles:
                 self.ctx.resources.destroy(h)

@@ -165,7 +165,7 @@ def barrier_batch(
     images, buffers = [], []
     for b in barriers:
         src_q = dst_q = None
-        if b.kind != "barrier":
+        if b.ownership != "none":
             src_q = ctx.queues[QUEUE_ROLE[b.src_queue or "graphics"]].family
             dst_q = ctx.queues[QUEUE_ROLE[b.dst_queue or "graphics"]].family
         obj = ctx.resources.get(phys[b.resource].handle(parity, b.history))

@@ -128,7 +128,7 @@ def barrier_groups(plan: Plan, *, dynamic: bool) -> dict[tuple[int, str, str], l
     last = last_graphics_segment(plan)
     groups: dict[tuple[int, str, str], list] = {}
     for b in plan.barriers:
-        where = "after" if b.kind == "release" else "before"
+        where = "after" if b.ownership == "release" else "before"
         if b.level >= 0:
             level_dynamic = (b.level, b.queue) in per_frame
         elif b.resource == presented:

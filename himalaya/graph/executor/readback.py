@@ -73,9 +73,10 @@ def read_after_frame(ctx: Context, plan: Plan, phys: PhysicalResources,
     ``parity`` left them (``frame``: frames rendered since the build)."""
     planned = [plan.resource(name) for name in resources]
     for r in planned:
-        if r.type == "buffer" or (r.kind == "imported" and not r.store) or r.final_layout is None:
+        swapchain = r.lifetime == "imported" and not r.store
+        if r.type == "buffer" or swapchain or r.final_layout is None:
             raise ValueError(f"read_later reads graph images; '{r.name}' is a {r.type} "
-                             f"({r.kind})")
+                             f"({r.lifetime})")
         if r.sharing == "exclusive" and r.final_queue not in (None, "graphics"):
             # the copy runs on the graphics queue; the image's queue family owns it
             raise ValueError(f"read_later: '{r.name}' ends the frame on the "

@@ -34,7 +34,7 @@ def _candidate(
     state: GraphState, r: Resource, presented: str | None, uses: list[tuple[int, str, Use]]
 ) -> bool:
     """``uses``: (level, queue, use) of every use of ``r``."""
-    if r.type != "image" or r.kind not in ("fixed", "managed") or r.name == presented:
+    if r.type != "image" or r.lifetime not in ("fixed", "managed") or r.name == presented:
         return False
     if r.name in state.doc.spec.outputs or len(state.atoms(r.name)) > 1:
         return False
@@ -52,7 +52,7 @@ def aliasing(state: GraphState) -> GraphState:
     total = sum(size.values())
     enabled = bool(state.settings.get("aliasing", True))
     presented = state.doc.spec.outputs[0] if state.options.present else None
-    life = {r.name: r.lifetime or (0, 0) for r in images}
+    life = {r.name: r.levels or (0, 0) for r in images}
     level = {name: i for i, names in enumerate(state.levels) for name in names}
     uses: dict[str, list[tuple[int, str, Use]]] = {}
     for n in state.active_nodes():

@@ -112,7 +112,7 @@ def barriers(state: GraphState) -> GraphState:
     presented = state.doc.spec.outputs[0] if state.options.present else None
     for name, res in state.resources.items():
         atoms = state.atoms(name)
-        temporal = res.kind == "temporal"
+        temporal = res.lifetime == "temporal"
         per_atom = []
         for atom in atoms:
             within = atom if len(atoms) > 1 else None  # one piece: every use holds it
@@ -185,7 +185,7 @@ def barriers(state: GraphState) -> GraphState:
     if state.memory is not None:
         out = _alias_hazards(out, state.memory.groups, ends, firsts)
     order = {name: i for i, level in enumerate(state.levels) for name in level}
-    out.sort(key=lambda b: (b.level if b.level >= 0 else 1 << 30, b.kind == "release",
+    out.sort(key=lambda b: (b.level if b.level >= 0 else 1 << 30, b.ownership == "release",
                             order.get(b.before or "", 0), b.resource, b.history,
                             b.layers or (0, 0), b.mips or (0, 0)))
     return state.with_(barriers=tuple(out), resources=resources)
@@ -205,7 +205,7 @@ def _alias_hazards(
             stages = prev.write_stages | prev.read_stages
             for k, b in enumerate(out):
                 if b.resource == name and b.level == first.level and b.before == first.before \
-                        and b.kind == "barrier":
+                        and b.ownership == "none":
                     out[k] = replace(
                         b, src_stage=_union(b.src_stage, stages),
                         src_access=_union(b.src_access, prev.write_access))

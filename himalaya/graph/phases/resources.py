@@ -1,4 +1,4 @@
-"""Phase 5: resources. Each image's kind, size and usage, derived from the declarations.
+"""Phase 5: resources. Each image's lifetime, size and usage, derived from the declarations.
 
 - imported: owned outside the graph (the swapchain image when presenting, or a
   persistent image from the store, up to date: read only);
@@ -29,7 +29,7 @@ def resources(state: GraphState) -> GraphState:
             continue
         temporal = any(u.history for _, u in uses)
         # active is in level order: the first and last levels that use it
-        lifetime = (order[uses[0][0].name], order[uses[-1][0].name])
+        levels = (order[uses[0][0].name], order[uses[-1][0].name])
         writers = tuple(dict.fromkeys(n.name for n, u in uses if u.writes))
         readers = tuple(dict.fromkeys(n.name for n, u in uses if not u.writes))
         if decl.image is not None:
@@ -40,19 +40,19 @@ def resources(state: GraphState) -> GraphState:
             if temporal:
                 flags.add("TRANSFER_DST")  # history is cleared before its first frame
             if name == presented or decl.store == "stored":
-                kind = "imported"
+                lifetime = "imported"
             elif decl.store == "persistent":
-                kind = "persistent"
+                lifetime = "persistent"
             elif temporal:
-                kind = "temporal"
+                lifetime = "temporal"
             elif ext.viewport_relative:
-                kind = "managed"
+                lifetime = "managed"
             else:
-                kind = "fixed"
+                lifetime = "fixed"
             out[name] = Resource(
-                name, "image", kind, img.format, img.size.describe(), ext.width, ext.height,
+                name, "image", lifetime, img.format, img.size.describe(), ext.width, ext.height,
                 img.samples, ext.layers, ext.mips, 0, tuple(sorted(flags)), None, writers,
-                readers, cube=img.cube, lifetime=lifetime, store=decl.store, key=decl.key,
+                readers, cube=img.cube, levels=levels, store=decl.store, key=decl.key,
             )
         else:
             buf = decl.buffer
@@ -62,11 +62,11 @@ def resources(state: GraphState) -> GraphState:
                 flags.add("TRANSFER_SRC")
             if temporal:
                 flags.add("TRANSFER_DST")
-            kind = "temporal" if temporal else "managed" if buf.is_relative else "fixed"
+            lifetime = "temporal" if temporal else "managed" if buf.is_relative else "fixed"
             size = buf.describe()
             out[name] = Resource(
-                name, "buffer", kind, None, size, 0, 0, 1, 1, 1,
+                name, "buffer", lifetime, None, size, 0, 0, 1, 1, 1,
                 buf.resolve(state.options.viewport), tuple(sorted(flags)), None, writers, readers,
-                lifetime=lifetime,
+                levels=levels,
             )
     return state.with_(resources=out)
