@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import struct
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -30,6 +29,7 @@ class ReferencePathTracer(Pass):
     kind = "ray_tracing"
     requires = ("ray_tracing",)
     roles = {"radiance": "radiance", "albedo": "albedo", "normal": "normal"}
+    uniform_params = True
 
     class Params(PassParams):
         max_bounces: int = knob(8, "longest path, in bounces after the camera ray",
@@ -68,14 +68,10 @@ class ReferencePathTracer(Pass):
         assert isinstance(p, ReferencePathTracer.Params)
         self.pipeline = setup.ray_tracing(
             "pt/pt.rgen", ("pt/pt.rmiss", "pt/pt_shadow.rmiss"),
-            (("pt/pt.rchit", "pt/pt.rahit"),), push_constant_size=20,
+            (("pt/pt.rchit", "pt/pt.rahit"),),
             defines={"SURFACE_AOV": "1"} if p.surface_aov else None)
 
     def record(self, rec: PassRecording) -> None:
-        p = self.params
-        assert isinstance(p, ReferencePathTracer.Params)
         rec.bind(self.pipeline)
-        rec.push_constants(self.pipeline, struct.pack(
-            "<IIfII", p.max_bounces, p.rr_start, p.clamp, p.target_samples, int(p.jitter)))
         w, h = rec.extent("radiance")
         rec.trace(self.pipeline, w, h)

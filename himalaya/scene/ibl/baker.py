@@ -95,7 +95,7 @@ class IBLBaker:
     def _bake(self, rgba: np.ndarray, params: BakeParams) -> IBL:
         """Run pipelines/ibl_bake.yaml once on the uploaded map: every barrier is the
         graph's; the four images it keeps (persistent) are then handed over to the IBL."""
-        from himalaya.graph.executor import Executor
+        from himalaya.graph.executor import Executor, Job
         from himalaya.graph.executor.store import PersistentStore
         from himalaya.graph.state import CompileOptions
 
@@ -111,7 +111,7 @@ class IBLBaker:
             settings = bake_settings(params, _subsamples(w, params.cube_size))
             options = CompileOptions(viewport=(1, 1), settings=settings)
             with Executor(ctx, BAKE_PIPELINE, options, store=store) as ex:
-                ex.render_frame()
+                ex.run(Job(1, name="ibl bake"), progress=False)
             for name in IMAGE_NAMES:
                 targets[name] = store.take(name)
         except Exception:
