@@ -53,3 +53,41 @@ def test_graph_bake_matches_the_recording(vk_ctx, assets, hdri):
         assert seen == len(reference.files)
     finally:
         ibl.destroy(vk_ctx)
+
+
+def test_the_bake_does_not_depend_on_the_order_within_a_level(vk_ctx, assets):
+    """RPS's check on the bake (its prefilter passes share one level)."""
+    from himalaya.graph.executor import Executor, Job
+    from himalaya.graph.executor.store import PersistentStore
+    from himalaya.graph.state import CompileOptions
+    from himalaya.rhi import vk
+    from himalaya.rhi.commands import upload_image
+    from himalaya.rhi.desc import ImageDesc
+    from himalaya.scene.ibl.baker import _subsamples, bake_settings
+
+    rgba = sanitize_equirect(load_hdr(assets / "hdri" / "venice_sunset_1k.hdr")[::16, ::16])
+    h, w = rgba.shape[:2]
+
+    def bake(seed: int | None) -> list[np.ndarray]:
+        store = PersistentStore(vk_ctx)
+        usage = vk.VK_IMAGE_USAGE_SAMPLED_BIT | vk.VK_IMAGE_USAGE_TRANSFER_DST_BIT
+        src = vk_ctx.resources.create_image("eq", ImageDesc("rgba32f", w, h, usage=usage))
+        upload_image(vk_ctx, src, rgba, "SHADER_READ_ONLY_OPTIMAL")
+        store.adopt("equirect", src, "k")
+        settings = bake_settings(PARAMS, _subsamples(w, PARAMS.cube_size))
+        try:
+            with Executor(vk_ctx, BAKE_PIPELINE, CompileOptions(
+                    viewport=(1, 1), settings=settings, random_order_seed=seed),
+                    store=store) as ex:
+                run = ex.start(Job(1))
+                run.step()  # read before the job is done and the plan drops its writers
+                images = [ex.readback("prefiltered", mip=m, layer=2) for m in range(4)]
+                run.finish()
+                return images
+        finally:
+            store.destroy()
+
+    base = bake(None)
+    for seed in (1, 2, 3):
+        for a, b in zip(bake(seed), base, strict=True):
+            np.testing.assert_array_equal(a, b, err_msg=f"seed {seed}")
