@@ -54,6 +54,13 @@ def _declared_name(source: Path, line: int | None) -> str | None:
     return found[-1] if found else None
 
 
+def _name_of(b: Binding, source: Path, line: int | None) -> str:
+    """The binding's name, from the source where optimized SPIR-V lost it (_123)."""
+    if re.fullmatch(r"_\d+(_\d+)*", b.name):
+        return _declared_name(source, line) or b.name
+    return b.name
+
+
 def _names_slot(name: str, slot: str) -> bool:
     n = name.lower()
     return n in (slot, f"u_{slot}") or n.removeprefix("u_") == slot
@@ -78,18 +85,13 @@ def check_interface(
             if b.set != PASS_SET:
                 continue
             line = _line_of(source, b)
+            name = _name_of(b, source, line)
             if b.binding >= len(kinds):
-                shown_name = b.name
-                if re.fullmatch(r"_\d+(_\d+)*", shown_name):
-                    shown_name = _declared_name(source, line) or shown_name
                 raise GraphError(
-                    f"'{shown_name}' is set {PASS_SET} binding {b.binding}, but {where} declares "
+                    f"'{name}' is set {PASS_SET} binding {b.binding}, but {where} declares "
                     f"{len(kinds)} bound slot(s): {', '.join(slots) or 'none'}",
                     file=shown, line=line)
             kind, slot = kinds[b.binding], slots[b.binding]
-            name = b.name
-            if re.fullmatch(r"_\d+(_\d+)*", name):
-                name = _declared_name(source, line) or name
             if kind != b.kind:
                 raise GraphError(
                     f"'{name}' ({b.type}) is {_KIND_WORDS.get(b.kind, b.kind)}, but binding "
