@@ -7,7 +7,7 @@ import json
 import statistics
 import time
 
-from himalaya.app.options import add_scene_arguments, scene_features
+from himalaya.app.options import add_scene_arguments, assumed_imports, scene_features
 from himalaya.graph.compiler import PlanCache, compile_state
 from himalaya.graph.phases.plan import plan as freeze
 from himalaya.graph.schema import load_pipeline
@@ -38,7 +38,8 @@ def bench_graph(
     pipeline: str, options: CompileOptions, repeat: int = 200, lookups: int = 20000
 ) -> dict[str, float]:
     doc = load_pipeline(pipeline)
-    compile_state(doc, options)  # warm imports and plugin loading
+    # warm imports and plugin loading; count the passes after repeat: expansion
+    n_passes = len(compile_state(doc, options).nodes)
     compile_ns = []
     for _ in range(repeat):
         t0 = time.perf_counter_ns()
@@ -51,7 +52,6 @@ def bench_graph(
         t0 = time.perf_counter_ns()
         cache.get(doc, options)
         lookup_ns.append(time.perf_counter_ns() - t0)
-    n_passes = len(doc.spec.passes)
     return {
         "passes": n_passes,
         "compile_ms_median": statistics.median(compile_ns) / 1e6,
@@ -61,7 +61,8 @@ def bench_graph(
 
 def run_graph(args: argparse.Namespace) -> int:
     options = CompileOptions(
-        viewport=args.size, features=scene_features(args.scene, args.features)
+        viewport=args.size, features=scene_features(args.scene, args.features),
+        stored=assumed_imports(args.pipeline),
     )
     result = bench_graph(args.pipeline, options, args.repeat)
     if args.format == "json":

@@ -4,7 +4,12 @@ from __future__ import annotations
 
 import argparse
 
-from himalaya.app.options import add_scene_arguments, parse_overrides, scene_features
+from himalaya.app.options import (
+    add_scene_arguments,
+    assumed_imports,
+    parse_overrides,
+    scene_features,
+)
 from himalaya.graph.compiler import compile_plan
 from himalaya.graph.export import to_dot, to_json, to_text
 from himalaya.graph.state import CompileOptions
@@ -36,6 +41,7 @@ def run(args: argparse.Namespace) -> int:
         present=args.present,
         random_order_seed=args.random_order,
         overrides=parse_overrides(args.overrides),
+        stored=assumed_imports(args.pipeline),
     )
     plan = compile_plan(args.pipeline, options)
     print({"text": to_text, "json": to_json, "dot": to_dot}[args.format](plan))

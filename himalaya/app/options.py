@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from collections.abc import Iterable
 from pathlib import Path
+from typing import Any
 
 from himalaya.app.errors import UsageError
 from himalaya.graph.features import FEATURES
@@ -53,3 +54,21 @@ def parse_overrides(items: Iterable[tuple[str, str, str]]) -> dict[str, dict[str
                              "write a number, true/false, a word or [a, b, c]") from None
         out.setdefault(pass_name, {})[param] = parsed
     return out
+
+
+def assumed_imports(pipeline: str | Path) -> dict[str, Any]:
+    """Stand-ins for what a pipeline file imports from the persistent store, for
+    commands that compile without running anything (graph, bench graph): a 1024x512
+    rgba32f image each (the compiler only needs a description). Says so on stderr."""
+    import sys
+
+    from himalaya.graph.schema import load_pipeline
+    from himalaya.graph.slots import ImageSpec, Size
+    from himalaya.graph.state import StoredImage
+
+    names = load_pipeline(pipeline).spec.imports
+    if names:
+        print(f"note: {', '.join(names)} (imported from the persistent store) assumed "
+              "rgba32f 1024x512", file=sys.stderr)
+    return {n: StoredImage(ImageSpec("rgba32f", Size.absolute(1024, 512)), "assumed")
+            for n in names}

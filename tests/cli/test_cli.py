@@ -199,3 +199,12 @@ def test_render_of_an_unknown_resource_is_a_usage_error(capsys, tmp_path):
     code, _, err = run(capsys, "render", "--size", "16x16", "--frames", "1",
                        "--resource", "nosuch", "--output", str(tmp_path / "x.npy"))
     assert code == 2 and "--resource nosuch: the plan has no such resource" in err, err
+
+
+def test_graph_of_a_pipeline_with_imports_assumes_them(capsys):
+    pipeline = str(Path(__file__).resolve().parents[2] / "pipelines" / "ibl_bake.yaml")
+    code, out, err = run(capsys, "graph", pipeline, "--format", "json")
+    assert code == 0, err
+    assert "equirect (imported from the persistent store) assumed" in err
+    plan = json.loads(out)
+    assert any(p["name"] == "prefilter_1" for p in plan["passes"])
