@@ -9,6 +9,16 @@ from typing import Any
 PARAMS_SLOT = "params"
 
 
+def evolve(obj: Any, **changes: Any) -> Any:
+    """``dataclasses.replace`` for the plan's frozen records, without re-running
+    ``__init__``: the compiler copies hundreds of them per compile (they have no
+    ``__post_init__`` to skip)."""
+    new = object.__new__(type(obj))
+    new.__dict__.update(obj.__dict__)
+    new.__dict__.update(changes)
+    return new
+
+
 @dataclass(frozen=True)
 class PlannedSlot:
     slot: str

@@ -16,9 +16,7 @@ shared memory that no per-image state machine sees. The pipeline setting ``alias
 
 from __future__ import annotations
 
-from dataclasses import replace
-
-from himalaya.graph.plan import MemoryReport, Resource
+from himalaya.graph.plan import MemoryReport, Resource, evolve
 from himalaya.graph.state import GraphState, Use
 from himalaya.rhi.formats import FORMATS
 
@@ -79,7 +77,7 @@ def aliasing(state: GraphState) -> GraphState:
         g.sort(key=lambda r: life[r.name][0])
         saved += sum(size[r.name] for r in g) - max(size[r.name] for r in g)
         for r in g:
-            resources[r.name] = replace(r, alias_group=gi)
+            resources[r.name] = evolve(r, alias_group=gi)
     report = MemoryReport(
         image_bytes=total, image_bytes_aliased=total - saved,
         groups=tuple(tuple(r.name for r in g) for g in shared))

@@ -19,9 +19,9 @@ orders them.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
-from himalaya.graph.plan import Barrier, PieceLayout
+from himalaya.graph.plan import Barrier, PieceLayout, evolve
 from himalaya.graph.state import GraphState, Node, Use
 from himalaya.graph.subresources import Subrange, merge
 from himalaya.graph.usage import Access, slot_access
@@ -165,7 +165,7 @@ def barriers(state: GraphState) -> GraphState:
                 final_queue = current[-1].queue
             whole = len(atoms) == 1
             if atom is not None and not whole:
-                mine = [replace(b, mips=(atom.mip, atom.mips), layers=(atom.layer, atom.layers))
+                mine = [evolve(b, mips=(atom.mip, atom.mips), layers=(atom.layer, atom.layers))
                         for b in mine]
             emitted.extend(mine)
             pieces.append(PieceLayout(
@@ -176,7 +176,7 @@ def barriers(state: GraphState) -> GraphState:
         first = pieces[0] if pieces else PieceLayout((0, 1), (0, 1), (None, None), None)
         # what a whole-image read after the frame (readback) finds in mip 0
         top = {p.final_layout for p in pieces if p.mips[0] == 0}
-        resources[name] = replace(
+        resources[name] = evolve(
             res, final_layout=top.pop() if len(top) == 1 else None,
             sharing="concurrent" if concurrent else "exclusive",
             entry_layouts=first.entry_layouts, final_queue=final_queue,
@@ -206,7 +206,7 @@ def _alias_hazards(
             for k, b in enumerate(out):
                 if b.resource == name and b.level == first.level and b.before == first.before \
                         and b.ownership == "none":
-                    out[k] = replace(
+                    out[k] = evolve(
                         b, src_stage=_union(b.src_stage, stages),
                         src_access=_union(b.src_access, prev.write_access))
                     break
@@ -231,7 +231,7 @@ def _merged(barriers: list[Barrier], mips: int, layers: int) -> list[Barrier]:
         if b.mips is None or b.layers is None:
             groups.setdefault(b, [])
             continue
-        key = replace(b, mips=None, layers=None)
+        key = evolve(b, mips=None, layers=None)
         groups.setdefault(key, []).append(Subrange(*b.mips, *b.layers))
     out = []
     for key, ranges in groups.items():
@@ -239,7 +239,7 @@ def _merged(barriers: list[Barrier], mips: int, layers: int) -> list[Barrier]:
             out.append(key)
             continue
         for r in merge(ranges):
-            out.append(replace(
+            out.append(evolve(
                 key, mips=None if r.mips == mips else (r.mip, r.mips),
                 layers=None if r.layers == layers else (r.layer, r.layers)))
     return out
