@@ -19,10 +19,39 @@ def to_display_uint8(image: np.ndarray) -> np.ndarray:
     return (srgb * 255.0 + 0.5).astype(np.uint8)
 
 
-def write_image(path: str | Path, image: np.ndarray) -> Path:
+OUTPUT_SUFFIXES = (".png", ".exr", ".npy")
+
+
+def check_output(path: str | Path) -> Path:
+    """Refuse an output path before any rendering: a suffix we cannot write, a folder,
+    or a parent that cannot be made (a file where a folder should be, no permission)."""
     path = Path(path)
+    if path.suffix.lower() not in OUTPUT_SUFFIXES:
+        raise UsageError(
+            f"cannot write '{path}': use .png (display image), .exr (linear HDR) or .npy")
+    if path.is_dir():
+        raise UsageError(f"cannot write '{path}': it is a folder")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except FileExistsError as exc:
+        raise UsageError(f"cannot write '{path}': '{exc.filename}' is a file, where a "
+                         "folder should be") from None
+    except OSError as exc:
+        raise UsageError(f"cannot write '{path}': {exc.strerror or exc} "
+                         f"({exc.filename or path.parent})") from None
+    return path
+
+
+def write_image(path: str | Path, image: np.ndarray) -> Path:
+    path = check_output(path)
     suffix = path.suffix.lower()
-    path.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        return _write(path, suffix, image)
+    except OSError as exc:
+        raise UsageError(f"cannot write '{path}': {exc.strerror or exc}") from None
+
+
+def _write(path: Path, suffix: str, image: np.ndarray) -> Path:
     if suffix == ".npy":
         np.save(path, image)
         return path

@@ -53,12 +53,13 @@ def open_renderer(args: argparse.Namespace) -> Renderer:
 
 
 def run(args: argparse.Namespace) -> int:
-    from himalaya.app.image_io import write_image
+    from himalaya.app.image_io import check_output, write_image
 
     frames = args.spp if args.spp is not None else args.frames
     if frames < 1:
         raise UsageError("--frames/--spp must be at least 1")
     exr = args.output.lower().endswith(".exr")
+    check_output(args.output)  # before minutes of rendering, not after
     from himalaya.graph.executor import Job
 
     with open_renderer(args) as r:

@@ -31,12 +31,20 @@ class ExpressionError(ValueError):
     pass
 
 
+MAX_EXPRESSION = 1000  # characters: a condition on features and settings, not a program
+
+
 def parse_when(text: str, settings: Mapping[str, Any]) -> ast.Expression:
     """Parse and check an expression; unknown names are errors, found before any scene."""
+    if len(text) > MAX_EXPRESSION:
+        raise ExpressionError(f"a when: expression is at most {MAX_EXPRESSION} characters, "
+                              f"not {len(text)}")
     try:
         tree = ast.parse(text, mode="eval")
     except SyntaxError as exc:
         raise ExpressionError(f"invalid expression '{text}': {exc.msg}") from None
+    except (RecursionError, MemoryError):
+        raise ExpressionError("the when: expression is nested too deeply") from None
     for node in ast.walk(tree):
         if not isinstance(node, _ALLOWED):
             raise ExpressionError(

@@ -208,3 +208,12 @@ def test_graph_of_a_pipeline_with_imports_assumes_them(capsys):
     assert "equirect (imported from the persistent store) assumed" in err
     plan = json.loads(out)
     assert any(p["name"] == "prefilter_1" for p in plan["passes"])
+
+
+def test_an_unwritable_output_is_refused_before_rendering(capsys, tmp_path):
+    (tmp_path / "file").write_text("")
+    code, _, err = run(capsys, "render", "--size", "16x16", "--frames", "1",
+                       "--output", str(tmp_path / "file" / "x.png"))
+    assert code == 2 and "is a file, where a folder should be" in err, err
+    code, _, err = run(capsys, "render", "--size", "16x16", "--output", str(tmp_path))
+    assert code == 2 and "cannot write" in err, err

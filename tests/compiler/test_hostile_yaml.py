@@ -70,3 +70,18 @@ def test_deep_nesting_is_an_error_not_a_crash():
     deep = "[" * 5000 + "]" * 5000  # inside settings: {x: ...}, one level more
     with pytest.raises(GraphError, match="nested 5001 levels deep"):
         parse_pipeline(f"pipeline: deep\nsettings: {{x: {deep}}}\n", "deep.yaml")
+
+
+def test_a_huge_when_expression_is_refused():
+    when = "not " * 20000 + "alpha_mask"
+    with pytest.raises(GraphError, match="at most 1000 characters"):
+        parse_pipeline_and_compile(when)
+
+
+def parse_pipeline_and_compile(when: str) -> None:
+    from himalaya.graph.compiler import compile_plan
+    from himalaya.graph.state import CompileOptions
+
+    text = f'pipeline: w\npasses: {{p: {{type: pattern, when: "{when}", writes: {{out: o}}}}}}\n' \
+           "outputs: [o]\n"
+    compile_plan(parse_pipeline(text, "w.yaml"), CompileOptions())
