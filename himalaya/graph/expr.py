@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import ast
 import operator
+import warnings
 from collections.abc import Mapping
 from typing import Any
 
@@ -40,9 +41,14 @@ def parse_when(text: str, settings: Mapping[str, Any]) -> ast.Expression:
         raise ExpressionError(f"a when: expression is at most {MAX_EXPRESSION} characters, "
                               f"not {len(text)}")
     try:
-        tree = ast.parse(text, mode="eval")
+        # Python's own warnings ("invalid decimal literal" for 1and) are errors here
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", SyntaxWarning)
+            tree = ast.parse(text, mode="eval")
     except SyntaxError as exc:
         raise ExpressionError(f"invalid expression '{text}': {exc.msg}") from None
+    except SyntaxWarning as exc:
+        raise ExpressionError(f"invalid expression '{text}': {exc}") from None
     except (RecursionError, MemoryError):
         raise ExpressionError("the when: expression is nested too deeply") from None
     for node in ast.walk(tree):

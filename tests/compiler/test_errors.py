@@ -333,3 +333,13 @@ def test_image_sizes_and_layers_are_bounded():
         outputs: [x]
     """, viewport=(4096, 2048))
     assert_error(err, 3, "resources.x.size", "would be 65536x32768")
+
+
+def test_a_when_expression_python_only_warns_about_is_an_error():
+    err = error_of("""
+        pipeline: w
+        passes:
+          a: {type: gen, when: "1and alpha_mask", writes: {out: x}}
+        outputs: [x]
+    """)
+    assert_error(err, 4, "passes.a.when", "invalid decimal literal")
