@@ -55,6 +55,7 @@ class Caps:
     max_push_constants: int
     max_push_descriptors: int
     max_image_dimension_2d: int
+    max_image_array_layers: int
     max_sampler_anisotropy: float
     sampler_anisotropy: bool
     shader_int64: bool
@@ -133,6 +134,7 @@ def query_caps(
         max_push_constants=limits.maxPushConstantsSize,
         max_push_descriptors=push.maxPushDescriptors,
         max_image_dimension_2d=limits.maxImageDimension2D,
+        max_image_array_layers=limits.maxImageArrayLayers,
         max_sampler_anisotropy=float(limits.maxSamplerAnisotropy),
         sampler_anisotropy=bool(features.samplerAnisotropy),
         shader_int64=bool(features.shaderInt64),

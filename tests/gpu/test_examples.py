@@ -233,3 +233,23 @@ def test_tonemap_display_transform_matches_the_pass(vk_ctx):
         cls = REGISTRY.get(tonemap.type)
         shown = cls.display_transform(ex.pass_params(tonemap.name), ex.frame_data)(hdr)
     assert np.abs(shown.astype(int) - ldr.astype(int)).max() <= 1
+
+
+def test_device_limits_are_refused_naming_the_line(vk_ctx, monkeypatch, tmp_path):
+    """An image past what the device makes is an error at build time, pointing at the
+    resource override (or the pass that declares the image)."""
+    import dataclasses
+
+    from himalaya.graph.errors import GraphError
+
+    pipeline = tmp_path / "big.yaml"
+    pipeline.write_text("pipeline: big\nresources:\n  ramp: {size: [96, 32]}\npasses:\n"
+                        "  gradient: {type: pattern, writes: {out: ramp}}\noutputs: [ramp]\n")
+    monkeypatch.setattr(vk_ctx, "caps", dataclasses.replace(vk_ctx.caps,
+                                                            max_image_dimension_2d=64))
+    from himalaya.graph.executor import Executor
+
+    with pytest.raises(GraphError) as info:
+        Executor(vk_ctx, pipeline, CompileOptions(viewport=(32, 32)))
+    assert info.value.line == 3 and "'ramp' is 96x32" in str(info.value)
+    assert "at most 64 on a side" in str(info.value)

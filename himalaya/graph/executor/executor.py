@@ -487,6 +487,23 @@ class Executor:
         return self.ctx.resources.buffer(handle) if handle is not None else None
 
     def _check_device_limits(self, plan: Plan) -> None:
+        caps = self.ctx.caps
+        doc = self._state.doc
+        for r in plan.resources:
+            if r.type != "image":
+                continue
+            decl = self._state.decls.get(r.name)
+            loc: tuple[str, ...] = (("resources", r.name) if r.name in doc.spec.resources
+                                    else ("passes", decl.creator) if decl and decl.creator
+                                    else ("passes",))
+            if max(r.width, r.height) > caps.max_image_dimension_2d:
+                raise doc.error(loc, f"'{r.name}' is {r.width}x{r.height}, but "
+                                f"{caps.device_name} makes images of at most "
+                                f"{caps.max_image_dimension_2d} on a side")
+            if r.layers > caps.max_image_array_layers:
+                raise doc.error(loc, f"'{r.name}' has {r.layers} layers, but "
+                                f"{caps.device_name} allows at most "
+                                f"{caps.max_image_array_layers}")
         supported = self.ctx.caps.msaa_sample_counts
         for r in plan.resources:
             if r.samples not in supported:
