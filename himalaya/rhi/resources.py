@@ -147,6 +147,13 @@ class Image:
     def mip_view(self, mip: int) -> Any:
         return self.subview(base_mip=mip, mip_count=1)
 
+    def mip_array_view(self, mip: int, base_layer: int = 0, layer_count: int | None = None) -> Any:
+        """One mip of some layers, seen as a 2D array where there are several (as storage
+        images and layered attachments see a cube's faces)."""
+        layers = self.desc.layers - base_layer if layer_count is None else layer_count
+        array = vk.VK_IMAGE_VIEW_TYPE_2D_ARRAY if layers > 1 else None
+        return self.subview(mip, 1, base_layer, layers, view_type=array)
+
     def layer_view(self, layer: int, mip: int = 0) -> Any:
         return self.subview(base_mip=mip, mip_count=1, base_layer=layer, layer_count=1)
 

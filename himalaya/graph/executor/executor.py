@@ -8,7 +8,6 @@ GlobalUBO write, a submit and a read of the previous timestamps.
 
 from __future__ import annotations
 
-import itertools
 import logging
 import time
 from collections.abc import Sequence
@@ -19,8 +18,10 @@ from typing import Any
 import numpy as np
 
 from himalaya.graph.compiler import PlanCache
-from himalaya.graph.errors import GraphError
-from himalaya.graph.executor.jobs import Job, JobRun
+from himalaya.graph.executor.history import History
+from himalaya.graph.executor.jobs import Job, JobRun, run_to_end
+from himalaya.graph.executor.limits import check_device_limits
+from himalaya.graph.executor.params_blocks import ParamsBlocks
 from himalaya.graph.executor.pass_context import Recording, Setup
 from himalaya.graph.executor.physical import PhysicalResources
 from himalaya.graph.executor.prepared import (
@@ -44,14 +45,13 @@ from himalaya.graph.executor.readback import FrameReadback, read_after_frame, re
 from himalaya.graph.executor.store import PersistentStore
 from himalaya.graph.executor.submit import FrameSubmitter
 from himalaya.graph.executor.timings import FrameTimings
-from himalaya.graph.frame_data import GLOBAL_UBO, default_frame_data, jitter_offset, write_camera
+from himalaya.graph.frame_data import GLOBAL_UBO, default_frame_data, write_camera
 from himalaya.graph.pass_api import Pass
 from himalaya.graph.plan import PARAMS_SLOT, Plan
 from himalaya.graph.recording import FrameUpdate
 from himalaya.graph.registry import REGISTRY, PassRegistry
 from himalaya.graph.schema import PipelineDoc, load_pipeline
 from himalaya.graph.state import CompileOptions
-from himalaya.graph.uniforms import block_size, pack
 from himalaya.rhi import vk
 from himalaya.rhi.bindless import BLACK
 from himalaya.rhi.commands import TimestampPool, upload_buffer
@@ -60,7 +60,6 @@ from himalaya.rhi.frame_bindings import FrameBindings
 
 log = logging.getLogger(__name__)
 FRAMES_IN_FLIGHT = 2
-_HISTORY_EPOCHS = itertools.count(1)
 PASS_COLORS = {"graphics": (0.4, 0.6, 1.0, 1.0), "compute": (0.4, 1.0, 0.5, 1.0)}
 
 
@@ -97,14 +96,8 @@ class Executor:
         self.camera = camera
         self.store = store or PersistentStore.of(ctx)
         self._written_camera: Any = None
-        # frames since which histories hold valid contents (0: since the build) and since
-        # which accumulating passes accumulate (a camera move restarts only the latter)
-        self._valid_base = 0
-        self._accumulation_base = 0
-        # names one accumulation: a new value at every restart (reset, rebuild), unique in
-        # the process, so no two executors ever share one
-        self.accumulation_epoch = 0
-        self._last_view_proj: np.ndarray | None = None
+        # valid history and accumulation, kept apart (a camera move restarts only the latter)
+        self._history = History()
         self.frame = 0  # frames since the last rebuild
         self._in_job = False  # a job marks persistent images made when it is done
         self._making: list[Any] = []
@@ -121,7 +114,7 @@ class Executor:
             | vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT, "device")
         upload_buffer(ctx, self._default_buffer, np.zeros(256, np.uint8))
         self._passes: dict[str, Pass] = {}
-        self._params_buffers: dict[str, Any] = {}  # pass -> its uniform Params block
+        self._params = ParamsBlocks(ctx)  # the uniform Params blocks of the plan's passes
         self._prepared: list[dict[str, PreparedPass]] = []
         self._phys: PhysicalResources | None = None
         self._submitter: FrameSubmitter | None = None
@@ -164,16 +157,10 @@ class Executor:
         fd["delta_time"] = now - float(fd["time"])
         fd["time"] = now
         fd["frame"] = self.total_frames
-        fd["accumulated_frames"] = self.accumulated_frames
-        fd["history_valid_frames"] = self.history_valid_frames
         if self.camera is not None and self.camera is not self._written_camera:
             write_camera(fd, self.camera)
             self._written_camera = self.camera
-        # where last frame's camera saw each point: what temporal passes reproject with
-        valid = self._last_view_proj is not None and self.history_valid_frames > 0
-        fd["prev_view_proj"] = self._last_view_proj if valid else fd["view_proj"]
-        self._last_view_proj = fd["view_proj"].copy()
-        fd["jitter"] = self._jitter()
+        self._history.write(fd, self.frame, self.total_frames, self._plan.viewport)
         update = FrameUpdate(fd, self.camera, self.scene, self._plan.viewport)
         for instance in self._passes.values():
             instance.frame_update(update)
@@ -198,20 +185,7 @@ class Executor:
     def run(self, job: Job, *, progress: bool = True) -> JobRun:
         """Run ``job`` to the end, with a progress bar (iterations per second, ETA) on
         stderr unless ``progress`` is off; sinks are written as iterations finish."""
-        from tqdm import tqdm
-
-        run = self.start(job)
-        with tqdm(total=job.iterations, desc=job.name, unit="it", disable=not progress,
-                  leave=False) as bar:
-            try:
-                while run.step():
-                    bar.update(1)
-                bar.update(job.iterations - bar.n)
-                run.finish()
-            except BaseException:
-                run.cancel()
-                raise
-        return run
+        return run_to_end(self.start(job), progress=progress)
 
     def finish_persistent(self) -> None:
         """The persistent images this plan makes are made: once the frame is done, the
@@ -275,20 +249,18 @@ class Executor:
     @property
     def accumulated_frames(self) -> int:
         """Frames rendered since accumulation (path tracing) last restarted."""
-        return self.frame - max(self._accumulation_base, self._valid_base)
+        return self._history.accumulated_frames(self.frame)
 
     @property
     def history_valid_frames(self) -> int:
         """Frames of valid history behind the next frame: 0 after a build, a resize or
         ``invalidate_history``."""
-        return self.frame - self._valid_base
+        return self._history.valid_frames(self.frame)
 
-    def _jitter(self) -> tuple[float, float, float, float]:
-        if not self._state.settings.get("jitter", False):
-            return (0.0, 0.0, 0.0, 0.0)
-        x, y = jitter_offset(self.total_frames)
-        w, h = self._plan.viewport
-        return (x, y, 2.0 * x / w, 2.0 * y / h)
+    @property
+    def accumulation_epoch(self) -> int:
+        """Names the current accumulation: new at every restart, unique in the process."""
+        return self._history.epoch
 
     def activate(self) -> None:
         """Record again after set 0 was written (a scene's buffers bound while this plan
@@ -307,15 +279,13 @@ class Executor:
     def reset_accumulation(self) -> None:
         """From the next frame on, accumulating passes start over (accumulated_frames 0):
         what a camera move or a parameter change asks. Histories stay valid."""
-        self._accumulation_base = self.frame
-        self.accumulation_epoch = next(_HISTORY_EPOCHS)
+        self._history.reset_accumulation(self.frame)
 
     def invalidate_history(self) -> None:
         """From the next frame on, no history is valid (history_valid_frames 0), as after
         a build: for a cut to another shot, where reprojection makes no sense. The
         images keep their roles: only the counts restart."""
-        self._valid_base = self.frame
-        self.reset_accumulation()
+        self._history.invalidate(self.frame)
 
     def wait_idle(self) -> None:
         if self._submitter is not None:
@@ -348,7 +318,7 @@ class Executor:
             # the block only: the recorded frame reads it where it is
             self.wait_idle()
             self._passes[pass_name].set_params(params)
-            self._write_params(pass_name, params)
+            self._params.write(pass_name, params)
             self.reset_accumulation()
         else:
             self.wait_idle()
@@ -418,7 +388,7 @@ class Executor:
         self._plan = plan = self.cache.get(self.doc, compiled)
         self._making = [r for r in plan.resources if r.store == "persistent"]
         nodes = self._state.node_map
-        self._check_device_limits(plan)
+        check_device_limits(ctx.caps, plan, self._state)
         self._phys = PhysicalResources(ctx, plan, self.store)
         self._imported = [plan.outputs[0]] if plan.present else []  # the swapchain image
         self._dynamic_segments = [s for s in plan.segments if s.dynamic]
@@ -427,7 +397,6 @@ class Executor:
         self._last_graphics = last.index if last is not None else -1
         self._acquire_segment, self._present_segment = present_segments(
             plan, dynamic, self.doc.file)
-        default = ctx.resources.image(ctx.descriptors.bindless.defaults[BLACK])
         self._prepared = [{} for _ in range(FRAMES_IN_FLIGHT)]
         passes: dict[str, Pass] = {}
         for planned in plan.passes:
@@ -440,17 +409,13 @@ class Executor:
             # must see structural parameters and attachment formats afresh.
             instance = node.cls(node.name, params, self._state.settings)
             if node.cls.uniform_params:
-                self._params_buffer(planned.name, params)
+                self._params.create(planned.name, params)
             self._setup(instance, planned, slots)
             passes[planned.name] = instance
             if planned.name in dynamic:
                 continue  # prepared per frame slot and imported image (_record_dynamic)
             for parity in range(FRAMES_IN_FLIGHT):
-                self._prepared[parity][planned.name] = prepare_pass(
-                    ctx, planned, slots, self._phys, parity, default,
-                    ctx.resources.buffer(self._default_buffer),
-                    manual_rendering=node.cls.manual_rendering,
-                    params_buffer=self._params_object(planned.name))
+                self._prepared[parity][planned.name] = self._prepare(planned, parity)
         self._passes = passes
         self._order = {p.name: p.order for p in plan.passes}  # timestamp query slots
         self._batches = {}
@@ -461,56 +426,10 @@ class Executor:
         self._submitter = FrameSubmitter(ctx, plan, FRAMES_IN_FLIGHT)
         self._record()
         self.frame = 0
-        self._valid_base = self._accumulation_base = 0
-        self._last_view_proj = None
-        self.accumulation_epoch = next(_HISTORY_EPOCHS)
+        self._history.restart(jitter=bool(self._state.settings.get("jitter", False)))
         self.rebuilds += 1
         log.info("built plan %s: %d passes, %d barriers, %d resources", plan.pipeline,
                  len(plan.passes), len(plan.barriers), len(plan.resources))
-
-    def _params_buffer(self, pass_name: str, params: Any) -> Any:
-        handle = self.ctx.resources.create_buffer(
-            f"{pass_name}.params", block_size(type(params)),
-            vk.VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, "upload")
-        self._params_buffers[pass_name] = handle
-        self._write_params(pass_name, params)
-        return handle
-
-    def _write_params(self, pass_name: str, params: Any) -> None:
-        data = pack(params)
-        mapped = self.ctx.resources.buffer(self._params_buffers[pass_name]).mapped
-        assert mapped is not None
-        mapped[: len(data)] = np.frombuffer(data, np.uint8)
-
-    def _params_object(self, pass_name: str) -> Any:
-        handle = self._params_buffers.get(pass_name)
-        return self.ctx.resources.buffer(handle) if handle is not None else None
-
-    def _check_device_limits(self, plan: Plan) -> None:
-        caps = self.ctx.caps
-        doc = self._state.doc
-        for r in plan.resources:
-            if r.type != "image":
-                continue
-            decl = self._state.decls.get(r.name)
-            loc: tuple[str, ...] = (("resources", r.name) if r.name in doc.spec.resources
-                                    else ("passes", decl.creator) if decl and decl.creator
-                                    else ("passes",))
-            if max(r.width, r.height) > caps.max_image_dimension_2d:
-                raise doc.error(loc, f"'{r.name}' is {r.width}x{r.height}, but "
-                                f"{caps.device_name} makes images of at most "
-                                f"{caps.max_image_dimension_2d} on a side")
-            if r.layers > caps.max_image_array_layers:
-                raise doc.error(loc, f"'{r.name}' has {r.layers} layers, but "
-                                f"{caps.device_name} allows at most "
-                                f"{caps.max_image_array_layers}")
-        supported = self.ctx.caps.msaa_sample_counts
-        for r in plan.resources:
-            if r.samples not in supported:
-                raise GraphError(
-                    f"'{r.name}' needs {r.samples} samples, which {self.ctx.caps.device_name} "
-                    f"cannot render (it supports {', '.join(map(str, supported))}); "
-                    "set settings.msaa to one of those", file=self.doc.file)
 
     def _setup(self, instance: Pass, planned: Any, slots: dict[str, Any]) -> None:
         colors, depth, samples = attachment_formats(planned, slots, self._plan)
@@ -564,18 +483,8 @@ class Executor:
             for name in self._imported:
                 assert target is not None
                 self._phys.bind_import(self._plan.resource(name), target.image)
-            nodes = self._state.node_map
-            default = self.ctx.resources.image(self.ctx.descriptors.bindless.defaults[BLACK])
-            prepared = {}
-            for seg in self._dynamic_segments:
-                for name in seg.passes:
-                    node = nodes[name]
-                    prepared[name] = prepare_pass(
-                        self.ctx, self._plan.pass_(name), {s.name: s for s in node.slots},
-                        self._phys, slot, default,
-                        self.ctx.resources.buffer(self._default_buffer),
-                        manual_rendering=node.cls.manual_rendering,
-                        params_buffer=self._params_object(name))
+            prepared = {name: self._prepare(self._plan.pass_(name), slot)
+                        for seg in self._dynamic_segments for name in seg.passes}
             batches = {(*k, slot): barrier_batch(self.ctx, items, self._phys, slot)
                        for k, items in barrier_groups(self._plan, dynamic=True).items()}
             self._dynamic_cache[key] = (prepared, batches)
@@ -586,6 +495,19 @@ class Executor:
                                            self.frame)
         for seg in self._dynamic_segments:
             self._record_segment(seg, slot, prepared, batches, capture)
+
+    def _prepare(self, planned: Any, parity: int) -> PreparedPass:
+        """Descriptors, rendering scope and bound objects of one pass for one parity;
+        unwired optional slots read a black image or a zeroed buffer."""
+        assert self._phys is not None
+        node = self._state.node_map[planned.name]
+        resources = self.ctx.resources
+        return prepare_pass(
+            self.ctx, planned, {s.name: s for s in node.slots}, self._phys, parity,
+            resources.image(self.ctx.descriptors.bindless.defaults[BLACK]),
+            resources.buffer(self._default_buffer),
+            manual_rendering=node.cls.manual_rendering,
+            params_buffer=self._params.buffer(planned.name))
 
     @staticmethod
     def _batch(batches: dict, cmd: Any, level: int, queue: str, where: str, slot: int) -> None:
@@ -625,7 +547,5 @@ class Executor:
         if self._phys is not None:
             self._phys.destroy()
             self._phys = None
-        for handle in self._params_buffers.values():
-            self.ctx.resources.destroy(handle)
-        self._params_buffers = {}
+        self._params.destroy()
 

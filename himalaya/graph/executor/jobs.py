@@ -121,3 +121,21 @@ class JobRun:
             else:
                 keep.append((i, sink, readback))
         self._pending = keep
+
+
+def run_to_end(run: JobRun, *, progress: bool) -> JobRun:
+    """Step ``run`` to its end and finish it, with a tqdm bar unless ``progress`` is off;
+    on any failure (a sink's included) the rest is cancelled."""
+    from tqdm import tqdm
+
+    n = run.job.iterations
+    with tqdm(total=n, desc=run.job.name, unit="it", disable=not progress, leave=False) as bar:
+        try:
+            while run.step():
+                bar.update(1)
+            bar.update(n - bar.n)
+            run.finish()
+        except BaseException:
+            run.cancel()
+            raise
+    return run

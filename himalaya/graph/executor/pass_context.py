@@ -192,8 +192,7 @@ class Recording:
         if not 0 <= mip < sub.mips:
             raise IndexError(f"slot '{slot}' has mips 0-{sub.mips - 1}, not {mip}")
         if layer is None:
-            array = vk.VK_IMAGE_VIEW_TYPE_2D_ARRAY if sub.layers > 1 else None
-            return img.subview(sub.mip + mip, 1, sub.layer, sub.layers, view_type=array)
+            return img.mip_array_view(sub.mip + mip, sub.layer, sub.layers)
         if not 0 <= layer < sub.layers:
             raise IndexError(f"slot '{slot}' has layers 0-{sub.layers - 1}, not {layer}")
         return img.layer_view(sub.layer + layer, sub.mip + mip)

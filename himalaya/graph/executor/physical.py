@@ -20,7 +20,8 @@ if TYPE_CHECKING:
     from himalaya.graph.executor.store import PersistentStore
 
 
-def _flags(prefix: str, names: tuple[str, ...]) -> int:
+def usage_flags(prefix: str, names: tuple[str, ...]) -> int:
+    """The OR of ``PREFIX + name + _BIT`` for the plan's usage names."""
     out = 0
     for n in names:
         out |= getattr(vk, f"{prefix}{n}_BIT")
@@ -68,7 +69,7 @@ class PhysicalResources:
                 if r.type == "image":
                     handles.append(ctx.resources.create_image(name, self._image_desc(r, families)))
                 else:
-                    usage = _flags("VK_BUFFER_USAGE_", r.usage)
+                    usage = usage_flags("VK_BUFFER_USAGE_", r.usage)
                     handles.append(ctx.resources.create_buffer(
                         name, r.bytes, usage, "device", queue_families=families))
             self.by_name[r.name] = PhysicalResource(r, tuple(handles))
@@ -79,7 +80,7 @@ class PhysicalResources:
         assert r.format is not None
         return ImageDesc(
             r.format, r.width, r.height, mips=r.mips, layers=r.layers, samples=r.samples,
-            usage=_flags("VK_IMAGE_USAGE_", r.usage), queue_families=families, cube=r.cube,
+            usage=usage_flags("VK_IMAGE_USAGE_", r.usage), queue_families=families, cube=r.cube,
         )
 
     def __getitem__(self, name: str) -> PhysicalResource:

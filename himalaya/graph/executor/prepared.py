@@ -56,9 +56,7 @@ def slot_view(image: Image, sub: Subrange, usage: Usage, view: str = "auto") -> 
         return image.view if whole else image.subview(sub.mip, sub.mips, sub.layer, sub.layers)
     if whole and sub.mips == 1 and not image.desc.cube:
         return image.view
-    # storage images and layered attachments see a cube's faces as an array
-    array = vk.VK_IMAGE_VIEW_TYPE_2D_ARRAY if sub.layers > 1 else None
-    return image.subview(sub.mip, 1, sub.layer, sub.layers, view_type=array)
+    return image.mip_array_view(sub.mip, sub.layer, sub.layers)
 
 
 def push_kinds(planned: PlannedPass) -> tuple[str, ...]:

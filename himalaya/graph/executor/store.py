@@ -13,11 +13,11 @@ from dataclasses import dataclass
 from typing import Any
 
 from himalaya.graph.errors import GraphError
+from himalaya.graph.executor.physical import usage_flags
 from himalaya.graph.phases.barriers import STORE_LAYOUT
 from himalaya.graph.plan import Resource
 from himalaya.graph.slots import ImageSpec, Size
 from himalaya.graph.state import StoredImage
-from himalaya.rhi import vk
 from himalaya.rhi.barriers import BarrierBatch, ImageBarrier
 from himalaya.rhi.desc import ImageDesc
 from himalaya.rhi.handles import ImageHandle
@@ -35,15 +35,8 @@ class _Entry:
     valid: bool = False
 
 
-def _flags(names: tuple[str, ...]) -> int:
-    out = 0
-    for n in set(names):
-        out |= getattr(vk, f"VK_IMAGE_USAGE_{n}_BIT")
-    return out
-
-
 def _usage(names: tuple[str, ...]) -> int:
-    return _flags(tuple(names) + _ALWAYS)
+    return usage_flags("VK_IMAGE_USAGE_", tuple(set(names) | set(_ALWAYS)))
 
 
 class PersistentStore:
@@ -83,7 +76,8 @@ class PersistentStore:
             if entry is None or not entry.valid:
                 raise GraphError(f"'{r.name}' is not in the persistent store any more")
             # what the plan's passes do with it (a read back after the frame is optional)
-            needed = _flags(tuple(u for u in r.usage if u != "TRANSFER_SRC"))
+            needed = usage_flags("VK_IMAGE_USAGE_",
+                                 tuple(u for u in r.usage if u != "TRANSFER_SRC"))
             missing = needed & ~entry.desc.usage
             if missing:
                 raise GraphError(f"'{r.name}' was made without the usages this pipeline "

@@ -163,8 +163,7 @@ def barriers(state: GraphState) -> GraphState:
             entry = (steps[-1].access.layout, final_layout if history else None)
             if current and (final_queue is None or atom is None or atom.mip == 0):
                 final_queue = current[-1].queue
-            whole = len(atoms) == 1
-            if atom is not None and not whole:
+            if atom is not None and len(atoms) > 1:  # a piece of an image used in pieces
                 mine = [evolve(b, mips=(atom.mip, atom.mips), layers=(atom.layer, atom.layers))
                         for b in mine]
             emitted.extend(mine)
