@@ -13,12 +13,13 @@ passes:
     writes: {commands: camera_draws}
   shadow_cull:
     type: shadow_cull
+    reads: {cascades: cascades}     # written on the host by shadows: no wait for it
     writes: {commands: shadow_draws}
   shadows:
     type: csm_shadow
     params: {resolution: 2048, distance: 60.0, pcf_radius: 1}
     reads: {commands: shadow_draws}
-    writes: {shadow_map: shadow_map}
+    writes: {shadow_map: shadow_map, cascades: cascades}
   prepass:
     type: depth_prepass
     reads: {commands: camera_draws}
@@ -40,12 +41,12 @@ passes:
   forward:
     type: forward
     reads: {commands: camera_draws, depth: depth_ms, shadow_map: shadow_map,
-            light_grid: light_grid}
+            cascades: cascades, light_grid: light_grid}
     writes: {color: hdr_ms}
   transparent:
     type: forward_transparent
     reads: {commands: camera_draws, depth: depth_ms, shadow_map: shadow_map,
-            light_grid: light_grid}
+            cascades: cascades, light_grid: light_grid}
     writes: {color: hdr_ms}
   resolve:
     type: msaa_resolve

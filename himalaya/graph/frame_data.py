@@ -13,8 +13,6 @@ import numpy as np
 
 from himalaya.rhi.structs import struct_dtype
 
-MAX_CASCADES = 4
-
 _FIELDS: list[tuple[str, object, int]] = [
     ("view", ("<f4", (4, 4)), 0),
     ("proj", ("<f4", (4, 4)), 64),
@@ -33,33 +31,27 @@ _FIELDS: list[tuple[str, object, int]] = [
     # the sun: xyz the direction its light travels, w 1 when the scene has one
     ("sun_direction", ("<f4", 4), 368),
     ("sun_radiance", ("<f4", 4), 384),  # rgb: illuminance (lux) times colour
-    ("cascade_view_proj", ("<f4", (MAX_CASCADES, 4, 4)), 400),
-    ("cascade_splits", ("<f4", 4), 656),  # view-space far distance of each cascade
-    # x: cascade count, y: PCF radius in texels, z: blend band (fraction), w: fade start
-    ("shadow_params", ("<f4", 4), 672),
-    # x: constant bias, y: slope bias, z: normal offset in texels, w: shadow map size
-    ("shadow_bias", ("<f4", 4), 688),
-    ("light_count", "<u4", 704),
-    ("env_cubemap", "<u4", 708),  # bindless cubemap indices; 0: black
-    ("irradiance_cubemap", "<u4", 712),
-    ("prefiltered_cubemap", "<u4", 716),
-    ("brdf_lut", "<u4", 720),  # bindless 2D texture index
-    ("prefiltered_mips", "<f4", 724),
-    ("env_intensity", "<f4", 728),
-    ("flags", "<u4", 732),
+    ("light_count", "<u4", 400),
+    ("env_cubemap", "<u4", 404),  # bindless cubemap indices; 0: black
+    ("irradiance_cubemap", "<u4", 408),
+    ("prefiltered_cubemap", "<u4", 412),
+    ("brdf_lut", "<u4", 416),  # bindless 2D texture index
+    ("prefiltered_mips", "<f4", 420),
+    ("env_intensity", "<f4", 424),
+    ("flags", "<u4", 428),
     # linear scale from scene radiance to the display's [0, 1]: 1 / (1.2 * 2^EV100)
-    ("exposure", "<f4", 736),
-    ("sun_light", "<u4", 740),  # index + 1 of the sun in the light buffer; 0: no sun
+    ("exposure", "<f4", 432),
+    ("sun_light", "<u4", 436),  # index + 1 of the sun in the light buffer; 0: no sun
     # frames of valid history behind this one: 0 after a build, a resize or invalidation
-    ("history_valid_frames", "<u4", 744),
-    ("iteration", "<u4", 748),  # a job's iteration index (tile, probe, sample); 0 else
-    ("prev_view_proj", ("<f4", (4, 4)), 752),  # last frame's view_proj, for reprojection
+    ("history_valid_frames", "<u4", 440),
+    ("iteration", "<u4", 444),  # a job's iteration index (tile, probe, sample); 0 else
+    ("prev_view_proj", ("<f4", (4, 4)), 448),  # last frame's view_proj, for reprojection
     # xy: this frame's sub-pixel offset in pixels (Halton 2, 3 in [-0.5, 0.5)), zw: the
     # same in NDC; zero unless the pipeline's settings ask for jitter
-    ("jitter", ("<f4", 4), 816),
+    ("jitter", ("<f4", 4), 512),
 ]
 
-GLOBAL_UBO = struct_dtype(_FIELDS, 832)
+GLOBAL_UBO = struct_dtype(_FIELDS, 528)
 JITTER_PERIOD = 16  # frames before the Halton sequence repeats
 
 

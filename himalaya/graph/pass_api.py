@@ -110,8 +110,9 @@ class Pass:
         raise NotImplementedError(f"pass type '{self.type_name}' does not record")
 
     def frame_update(self, frame: FrameUpdate) -> None:
-        """Per-frame host work before the frame is submitted: write what this pass owns in
-        the GlobalUBO (``frame.data``), from the camera and the scene. Keep it cheap."""
+        """Per-frame host work before the frame is submitted: fill the pass's
+        ``host_uniform`` slots (``frame.write``) from the camera and the scene. Keep it
+        cheap."""
 
     @classmethod
     def display_transform(

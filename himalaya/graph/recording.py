@@ -6,19 +6,37 @@ compiler imports pass modules without a GPU.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from typing import Any, Protocol
+
+import numpy as np
 
 
 @dataclass
 class FrameUpdate:
-    """What `Pass.frame_update` sees: the GlobalUBO record being filled for this frame,
-    the camera (a himalaya.scene.camera.View, or None), the GPU scene (or None)."""
+    """What `Pass.frame_update` sees: the GlobalUBO record being filled for this frame
+    (read it; the frame's owners write it), the camera (a himalaya.scene.camera.View, or
+    None), the GPU scene (or None), and this frame's copies of the pass's ``host_uniform``
+    slots (mapped bytes, by slot name)."""
 
     data: Any
     camera: Any
     scene: Any
     viewport: tuple[int, int]
+    buffers: Mapping[str, Any] = field(default_factory=dict)
+
+    def write(self, slot: str, data: bytes | Any) -> None:
+        """Fill host_uniform slot ``slot`` for this frame (bytes or a numpy record); every
+        frame, since each frame in flight has a copy of its own. An unwired slot (its
+        readers culled) takes nothing."""
+        target = self.buffers.get(slot)
+        if target is None:
+            return
+        raw = np.frombuffer(data if isinstance(data, bytes) else data.tobytes(), np.uint8)
+        if len(raw) > len(target):
+            raise ValueError(f"host_uniform '{slot}' holds {len(target)} bytes, not {len(raw)}")
+        target[: len(raw)] = raw
 
 
 class PassSetup(Protocol):

@@ -30,6 +30,9 @@ class Usage(StrEnum):
     INDEX = "index"
     INDIRECT = "indirect"
     ACCELERATION_STRUCTURE = "acceleration_structure"
+    # a uniform buffer the pass fills on the host in ``frame_update``, once per frame in
+    # flight, that the pass's shaders and other passes' read (see ``host_uniform``)
+    HOST_WRITE = "host_write"
 
 
 IMAGE_USAGES = frozenset(
@@ -58,6 +61,7 @@ BUFFER_USAGES = frozenset(
         Usage.TRANSFER_SRC,
         Usage.TRANSFER_DST,
         Usage.ACCELERATION_STRUCTURE,
+        Usage.HOST_WRITE,
     }
 )
 WRITING_USAGES = frozenset(
@@ -70,6 +74,7 @@ WRITING_USAGES = frozenset(
         Usage.TRANSFER_DST,
         Usage.STORAGE_BUFFER_WRITE,
         Usage.STORAGE_BUFFER_READ_WRITE,
+        Usage.HOST_WRITE,
     }
 )
 # Usages that the executor binds through the pass's push-descriptor set, in slot order.
@@ -83,6 +88,7 @@ DESCRIPTOR_KIND: dict[Usage, str] = {
     Usage.STORAGE_BUFFER_WRITE: "storage_buffer",
     Usage.STORAGE_BUFFER_READ_WRITE: "storage_buffer",
     Usage.ACCELERATION_STRUCTURE: "acceleration_structure",
+    Usage.HOST_WRITE: "uniform_buffer",  # the writer's own shaders read it too
 }
 
 
@@ -230,7 +236,8 @@ class Slot:
         writes = attachment or self.usage in WRITING_USAGES
         if attachment:
             reads = self.load == "load"
-        elif self.usage in (Usage.STORAGE_WRITE, Usage.STORAGE_BUFFER_WRITE, Usage.RESOLVE):
+        elif self.usage in (Usage.STORAGE_WRITE, Usage.STORAGE_BUFFER_WRITE, Usage.RESOLVE,
+                            Usage.HOST_WRITE):
             reads = False
         else:
             reads = self.usage is not Usage.TRANSFER_DST
@@ -289,6 +296,16 @@ def internal(name: str, usage: Usage, image: ImageSpec | None = None,
     """A scratch image or buffer of the pass alone (see ``Slot.internal``)."""
     return Slot(name, usage, image=image, buffer=buffer, internal=True,  # type: ignore[arg-type]
                 **kw)
+
+
+def host_uniform(name: str, size: int, **kw: object) -> Slot:
+    """A uniform block of ``size`` bytes that the pass writes on the host every frame, in
+    ``frame_update`` (``FrameUpdate.write``): data derived per frame that other passes
+    read, such as shadow cascades fitted to the camera. The graph keeps one copy per frame
+    in flight, so a frame's write never touches memory a frame still on the GPU reads.
+    Since the host writes it before the frame is submitted, every pass of the frame sees
+    it, wherever it stands in the file: it orders no pass and needs no barrier."""
+    return Slot(name, Usage.HOST_WRITE, buffer=BufferDesc(size=size), **kw)  # type: ignore[arg-type]
 
 
 def buffer_read(name: str, usage: Usage = Usage.STORAGE_BUFFER_READ, **kw: object) -> Slot:

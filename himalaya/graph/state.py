@@ -108,6 +108,7 @@ class ResourceDecl:
     # and up to date: read only) or "" (an ordinary frame resource)
     store: str = ""
     key: str = ""  # a persistent resource's content key
+    host: bool = False  # written by a pass on the host (Usage.HOST_WRITE), per frame
 
 
 @dataclass(frozen=True)

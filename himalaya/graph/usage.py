@@ -109,6 +109,8 @@ def slot_access(slot: Slot, pass_kind: str, *, is_depth: bool, resolved: bool = 
     if u is Usage.TRANSFER_DST:
         layout = None if slot.resource_type == "buffer" else "TRANSFER_DST_OPTIMAL"
         return Access(_fs("COPY", "CLEAR"), _fs(), _fs("TRANSFER_WRITE"), layout)
+    if u is Usage.HOST_WRITE:  # the host writes; the device only reads
+        return Access(shader, _fs("UNIFORM_READ"), _fs(), None)
     if u is Usage.UNIFORM:
         return Access(shader, _fs("UNIFORM_READ"), _fs(), None)
     if u is Usage.STORAGE_BUFFER_READ:
@@ -143,6 +145,7 @@ IMAGE_USAGE_FLAGS: dict[Usage, str] = {
 }
 BUFFER_USAGE_FLAGS: dict[Usage, str] = {
     Usage.UNIFORM: "UNIFORM_BUFFER",
+    Usage.HOST_WRITE: "UNIFORM_BUFFER",
     Usage.STORAGE_BUFFER_READ: "STORAGE_BUFFER",
     Usage.STORAGE_BUFFER_WRITE: "STORAGE_BUFFER",
     Usage.STORAGE_BUFFER_READ_WRITE: "STORAGE_BUFFER",

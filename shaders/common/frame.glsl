@@ -4,8 +4,6 @@
 
 #include "set0.glsl"
 
-#define MAX_CASCADES 4
-
 layout(set = 0, binding = SET0_FRAME, std140) uniform GlobalUBO {
     mat4 view;
     mat4 proj;
@@ -24,10 +22,6 @@ layout(set = 0, binding = SET0_FRAME, std140) uniform GlobalUBO {
     float camera_far;  // 0: infinite reverse-Z projection
     vec4 sun_direction;  // xyz: direction the light travels; w: 1 when there is a sun
     vec4 sun_radiance;   // rgb: illuminance (lux) times colour
-    mat4 cascade_view_proj[MAX_CASCADES];
-    vec4 cascade_splits;
-    vec4 shadow_params;  // x: cascade count, y: PCF radius (texels), z: blend band, w: fade start
-    vec4 shadow_bias;    // x: constant, y: slope, z: normal offset (texels), w: map size
     uint light_count;
     uint env_cubemap;
     uint irradiance_cubemap;

@@ -8,6 +8,7 @@
 
 #ifndef NO_SHADOWS
 layout(set = 2, binding = 0) uniform sampler2DArrayShadow u_shadow_map;
+#define CASCADES_BINDING 2  // the slot 'cascades' (after shadow_map and light_grid)
 #include "shadows.glsl"
 #endif
 

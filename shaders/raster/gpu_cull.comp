@@ -27,8 +27,16 @@ layout(push_constant) uniform Push {
     uint bucket_first[BUCKETS];  // draws are sorted by bucket: where each bucket starts
 } pc;
 
+#ifdef SHADOW_VIEWS
+#define CASCADES_BINDING 1  // shadow_cull's slot 'cascades'
+#include "shadow_cascades.glsl"
+#endif
+
 mat4 view_matrix(uint view) {
-    return view == 0u ? g_frame.view_proj : g_frame.cascade_view_proj[view - 1u];
+#ifdef SHADOW_VIEWS
+    if (view > 0u) return u_cascades.view_proj[view - 1u];
+#endif
+    return g_frame.view_proj;
 }
 
 // Gribb-Hartmann planes of a reverse-Z projection: left, right, top, bottom, near, far.

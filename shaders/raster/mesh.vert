@@ -27,6 +27,8 @@ layout(location = 8) flat out uint v_mirrored;  // facing.glsl
 
 #ifdef SHADOW
 layout(push_constant) uniform Push { uint cascade; } pc;
+#define CASCADES_BINDING 0  // csm_shadow's host_uniform slot 'cascades'
+#include "shadow_cascades.glsl"
 #endif
 
 // The prepass and the forward pass must produce bit-identical depth (EQUAL test).
@@ -48,7 +50,7 @@ void main() {
     v_draw = gl_InstanceIndex;
 #endif
 #ifdef SHADOW
-    gl_Position = g_frame.cascade_view_proj[pc.cascade] * world;
+    gl_Position = u_cascades.view_proj[pc.cascade] * world;
 #else
     gl_Position = g_frame.view_proj * world;
 #endif

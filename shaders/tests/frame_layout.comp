@@ -24,10 +24,6 @@ void main() {
     o.v[k++] = g_frame.camera_far;
     for (int i = 0; i < 4; ++i) o.v[k++] = g_frame.sun_direction[i];
     for (int i = 0; i < 4; ++i) o.v[k++] = g_frame.sun_radiance[i];
-    for (int i = 0; i < 4; ++i) for (int c = 0; c < 4; ++c) for (int r = 0; r < 4; ++r) o.v[k++] = g_frame.cascade_view_proj[i][c][r];
-    for (int i = 0; i < 4; ++i) o.v[k++] = g_frame.cascade_splits[i];
-    for (int i = 0; i < 4; ++i) o.v[k++] = g_frame.shadow_params[i];
-    for (int i = 0; i < 4; ++i) o.v[k++] = g_frame.shadow_bias[i];
     o.v[k++] = float(g_frame.light_count);
     o.v[k++] = float(g_frame.env_cubemap);
     o.v[k++] = float(g_frame.irradiance_cubemap);

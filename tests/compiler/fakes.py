@@ -19,6 +19,7 @@ from himalaya.graph.slots import (
     buffer_write,
     color_attachment,
     depth_attachment,
+    host_uniform,
     resolve,
     sampled,
     storage_read,
@@ -176,4 +177,21 @@ def _scratchy(p, s):
     return [sampled("src"),
             internal("tmp", Usage.STORAGE_READ_WRITE, ImageSpec("rgba16f", Size.relative(0.5))),
             internal("counts", Usage.STORAGE_BUFFER_READ_WRITE, buffer=BufferDesc(size=256)),
+            storage_write("out", ImageSpec("rgba16f"))]
+
+
+@fake("host_gen")
+def _host_gen(p, s):
+    """Fits a block on the host every frame and draws from it (a csm_shadow)."""
+    return [host_uniform("block", 64), storage_write("out", ImageSpec("rgba16f"))]
+
+
+@fake("uniform_reader")
+def _uniform_reader(p, s):
+    return [buffer_read("block", Usage.UNIFORM), storage_write("out", ImageSpec("rgba16f"))]
+
+
+@fake("uniform_reader_opt")
+def _uniform_reader_opt(p, s):
+    return [buffer_read("block", Usage.UNIFORM, optional=True),
             storage_write("out", ImageSpec("rgba16f"))]

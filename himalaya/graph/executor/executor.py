@@ -23,7 +23,7 @@ from himalaya.graph.executor.jobs import Job, JobRun, run_to_end
 from himalaya.graph.executor.limits import check_device_limits
 from himalaya.graph.executor.params_blocks import ParamsBlocks
 from himalaya.graph.executor.pass_context import Recording, Setup
-from himalaya.graph.executor.physical import PhysicalResources
+from himalaya.graph.executor.physical import PhysicalResources, host_buffers
 from himalaya.graph.executor.prepared import (
     PreparedPass,
     attachment_formats,
@@ -114,6 +114,7 @@ class Executor:
             | vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT, "device")
         upload_buffer(ctx, self._default_buffer, np.zeros(256, np.uint8))
         self._passes: dict[str, Pass] = {}
+        self._host_buffers: dict[str, list[dict[str, Any]]] = {}
         self._params = ParamsBlocks(ctx)  # the uniform Params blocks of the plan's passes
         self._prepared: list[dict[str, PreparedPass]] = []
         self._phys: PhysicalResources | None = None
@@ -161,9 +162,12 @@ class Executor:
             write_camera(fd, self.camera)
             self._written_camera = self.camera
         self._history.write(fd, self.frame, self.total_frames, self._plan.viewport)
-        update = FrameUpdate(fd, self.camera, self.scene, self._plan.viewport)
-        for instance in self._passes.values():
-            instance.frame_update(update)
+        viewport = self._plan.viewport
+        update = FrameUpdate(fd, self.camera, self.scene, viewport)
+        for name, instance in self._passes.items():
+            host = self._host_buffers.get(name)
+            instance.frame_update(update if host is None else
+                                  FrameUpdate(fd, self.camera, self.scene, viewport, host[slot]))
         self._bindings.claim(slot, self)
         self._ubo_views[slot][0] = fd
         sync = None
@@ -417,6 +421,7 @@ class Executor:
             for parity in range(FRAMES_IN_FLIGHT):
                 self._prepared[parity][planned.name] = self._prepare(planned, parity)
         self._passes = passes
+        self._host_buffers = host_buffers(ctx, plan, nodes, self._phys, FRAMES_IN_FLIGHT)
         self._order = {p.name: p.order for p in plan.passes}  # timestamp query slots
         self._batches = {}
         for parity in range(FRAMES_IN_FLIGHT):

@@ -1,13 +1,15 @@
 """The images and buffers a plan describes, created on the device.
 
 A temporal resource has two images that swap roles every frame: on a frame of parity p
-the current image is ``images[p]`` and the history is ``images[1 - p]``.
+the current image is ``images[p]`` and the history is ``images[1 - p]``. A per-frame
+buffer (written on the host) has one mapped copy per frame in flight.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from himalaya.graph.plan import Plan, Resource
 from himalaya.rhi import vk
@@ -34,6 +36,9 @@ class PhysicalResource:
     handles: tuple[ImageHandle | BufferHandle, ...]
 
     def handle(self, parity: int, history: bool) -> ImageHandle | BufferHandle:
+        """The object of frame slot ``parity`` (the executor's frames in flight and the
+        temporal parity coincide): a temporal image's current or history image, a
+        per-frame buffer's copy of that slot."""
         if len(self.handles) == 1:
             return self.handles[0]
         return self.handles[1 - parity if history else parity]
@@ -59,7 +64,7 @@ class PhysicalResources:
         for r in plan.resources:
             if (r.lifetime == "imported" and not r.store) or r.name in self.by_name:
                 continue
-            count = 2 if r.lifetime == "temporal" else 1
+            count = {"temporal": 2, "per_frame": ctx.frames_in_flight}.get(r.lifetime, 1)
             families: tuple[int, ...] = ()
             if r.sharing == "concurrent":
                 families = tuple(sorted({q.family for q in ctx.queues.values()}))
@@ -70,8 +75,9 @@ class PhysicalResources:
                     handles.append(ctx.resources.create_image(name, self._image_desc(r, families)))
                 else:
                     usage = usage_flags("VK_BUFFER_USAGE_", r.usage)
+                    memory = "upload" if r.lifetime == "per_frame" else "device"
                     handles.append(ctx.resources.create_buffer(
-                        name, r.bytes, usage, "device", queue_families=families))
+                        name, r.bytes, usage, memory, queue_families=families))
             self.by_name[r.name] = PhysicalResource(r, tuple(handles))
         self._prime(plan)
 
@@ -162,3 +168,29 @@ def _clear(cmd, image, sub: dict[str, int]) -> None:
         value = vk.VkClearColorValue(float32=[0.0, 0.0, 0.0, 0.0])
         vk.vkCmdClearColorImage(cmd, image.vk, vk.VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
                                 value, 1, [rng])
+
+
+def host_buffers(
+    ctx: Context, plan: Plan, nodes: Mapping[str, Any], phys: PhysicalResources, frames: int
+) -> dict[str, list[dict[str, Any]]]:
+    """pass -> frame slot -> host_uniform slot -> the mapped bytes of that slot's copy."""
+    from himalaya.graph.slots import Usage
+
+    out: dict[str, list[dict[str, Any]]] = {}
+    for planned in plan.passes:
+        slots = {s.name: s for s in nodes[planned.name].slots}
+        host = [ps for ps in planned.slots
+                if ps.resource is not None and ps.slot in slots
+                and slots[ps.slot].usage is Usage.HOST_WRITE]
+        if not host:
+            continue
+        out[planned.name] = [
+            {ps.slot: _mapped(ctx, phys[ps.resource].handle(i, False)) for ps in host}
+            for i in range(frames)]
+    return out
+
+
+def _mapped(ctx: Context, handle: Any) -> Any:
+    buf = ctx.resources.buffer(handle)
+    assert buf.mapped is not None, "a per-frame buffer lives in host-visible memory"
+    return buf.mapped

@@ -111,6 +111,10 @@ def barriers(state: GraphState) -> GraphState:
     uses = _uses_by_resource(state)
     presented = state.doc.spec.outputs[0] if state.options.present else None
     for name, res in state.resources.items():
+        if res.lifetime == "per_frame":
+            # the host's write is made visible to the device by the submission itself
+            # (vkQueueSubmit's host write ordering); the device only reads it
+            continue
         atoms = state.atoms(name)
         temporal = res.lifetime == "temporal"
         per_atom = []

@@ -6,6 +6,8 @@
 - temporal: some pass reads its ``.history``: two images, swapped every frame;
 - managed: sized relative to the viewport (directly or through the image its size is a
   fraction of), so recreated on resize;
+- per_frame: a buffer the host writes every frame (``host_uniform``): one host-visible
+  copy per frame in flight, the one of the frame being filled;
 - fixed: an absolute size, the same whatever the viewport (persistent or not, any
   image used up within a frame may share memory: see the aliasing phase).
 """
@@ -62,7 +64,12 @@ def resources(state: GraphState) -> GraphState:
                 flags.add("TRANSFER_SRC")
             if temporal:
                 flags.add("TRANSFER_DST")
-            lifetime = "temporal" if temporal else "managed" if buf.is_relative else "fixed"
+            if decl.host:
+                lifetime = "per_frame"
+            elif temporal:
+                lifetime = "temporal"
+            else:
+                lifetime = "managed" if buf.is_relative else "fixed"
             size = buf.describe()
             out[name] = Resource(
                 name, "buffer", lifetime, None, size, 0, 0, 1, 1, 1,

@@ -9,7 +9,9 @@ mip i and writes mip i+1 of one image orders itself. Readers that need different
 of one image never share a level, since one image cannot be in two layouts at once: they
 keep the order the data gives them, else file order. A read of ``.history`` sees last
 frame's value and adds no edge within the frame, except between readers of that history
-which need different layouts. Passes recorded every frame run after all the others.
+which need different layouts. A buffer the host writes (``host_uniform``) is written
+before the frame is submitted, so it orders no pass. Passes recorded every frame run
+after all the others.
 
 Within a level passes keep file order, unless ``random_order_seed`` asks for a random
 one: nothing in a level depends on another pass of it, so any order must give the same
@@ -56,6 +58,8 @@ def build_dag(state: GraphState) -> nx.DiGraph:
             per_resource.setdefault((u.resource, u.history), []).append((n, u))
     layout_pairs: list[tuple[str, str, str]] = []
     for (name, history), all_pairs in per_resource.items():
+        if state.decls[name].host:
+            continue  # written on the host before the frame is submitted: orders nothing
         resource = f"{name}.history" if history else name
         atoms = state.atoms(name)
         for atom in atoms:

@@ -429,11 +429,47 @@ def _declare_resources(
                     loc = ("resources", rname, "format")
                 errors.append(doc.error(loc, str(exc.args[0])))
                 continue
-        decl = ResourceDecl(rname, "image" if image else "buffer", image, buffer, creator.pass_name)
+        host = creator.slot.usage is Usage.HOST_WRITE
+        decl = ResourceDecl(rname, "image" if image else "buffer", image, buffer,
+                            creator.pass_name, host=host)
         decls[rname] = decl
+        if host or any(u.slot.usage is Usage.HOST_WRITE for u in uses):
+            _check_host_written(doc, decl, uses, errors)
+            continue
         for u in uses:
             _check_use(doc, decl, u, uses, errors)
     return decls
+
+
+HOST_READS = (Usage.UNIFORM, Usage.STORAGE_BUFFER_READ)
+
+
+def _check_host_written(
+    doc: PipelineDoc, decl: ResourceDecl, uses: list[Use], errors: list[GraphError]
+) -> None:
+    """A buffer the host writes (``host_uniform``) has that one writer, and the device
+    only reads it, this frame's copy: the host's write is all that orders it."""
+    name = decl.name
+    writer = next(u for u in uses if u.slot.usage is Usage.HOST_WRITE)
+    for u in uses:
+        if u is writer:
+            continue
+        if u.slot.usage is Usage.HOST_WRITE or u.writes:
+            errors.append(doc.error(
+                u.loc, f"'{name}' is written on the host by pass '{writer.pass_name}' (slot "
+                f"'{writer.slot.name}'); pass '{u.pass_name}' may only read it"))
+        elif u.history:
+            errors.append(doc.error(
+                u.loc, f"'{name}' is written on the host every frame: it has no .history "
+                "(keep last frame's value in a buffer of its own)"))
+        elif u.slot.usage not in HOST_READS:
+            errors.append(doc.error(
+                u.loc, f"slot '{u.slot.name}' ({u.slot.usage.value}) of pass '{u.pass_name}' "
+                f"cannot read '{name}', a uniform block written on the host: read it as a "
+                "uniform or storage buffer"))
+    if name in doc.spec.outputs:
+        errors.append(doc.error(("outputs", doc.spec.outputs.index(name)),
+                                f"'{name}' is written on the host; it cannot be an output"))
 
 
 def _check_use(

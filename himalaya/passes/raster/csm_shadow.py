@@ -7,10 +7,21 @@ import struct
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+import numpy as np
+
 from himalaya.graph.pass_api import Pass, PassParams, knob, structural
 from himalaya.graph.recording import FrameUpdate, PassRecording, PassSetup
 from himalaya.graph.registry import register_pass
-from himalaya.graph.slots import ImageSpec, Size, Slot, Usage, buffer_read, depth_attachment
+from himalaya.graph.slots import (
+    ImageSpec,
+    Size,
+    Slot,
+    Usage,
+    buffer_read,
+    depth_attachment,
+    host_uniform,
+)
+from himalaya.passes.raster.cascades_block import SHADOW_CASCADES, no_cascades
 from himalaya.passes.raster.common import (
     VERTEX_ATTRIBUTES,
     VERTEX_BINDINGS,
@@ -23,7 +34,9 @@ from himalaya.scene.gpu.build import CULL_MODES
 
 @register_pass("csm_shadow")
 class CsmShadow(Pass):
-    """The cascade count is ``settings.shadow_cascades`` (shared with shadow_cull)."""
+    """The cascade count is ``settings.shadow_cascades`` (shared with shadow_cull). Each
+    frame the cascades are fitted to the camera and written, with the lookup knobs, to the
+    host_uniform slot ``cascades``, which shadow_cull and the lit passes read."""
 
     kind = "graphics"
     requires = ("directional_light",)
@@ -57,6 +70,8 @@ class CsmShadow(Pass):
         return [
             buffer_read("commands", usage=Usage.INDIRECT),
             depth_attachment("shadow_map", ImageSpec("d32f", size, layers=cascades)),
+            # the cascades fitted to this frame's camera, and how to look them up
+            host_uniform("cascades", SHADOW_CASCADES.itemsize),
         ]
 
     def setup(self, setup: PassSetup) -> None:
@@ -81,23 +96,35 @@ class CsmShadow(Pass):
     def frame_update(self, frame: FrameUpdate) -> None:
         p = self.params
         assert isinstance(p, CsmShadow.Params)
-        fd = frame.data
-        if frame.camera is None or frame.scene is None or fd["sun_direction"][3] == 0.0:
-            fd["shadow_params"][0] = 0.0
+        sun = frame.data["sun_direction"]
+        if frame.camera is None or frame.scene is None or sun[3] == 0.0:
+            frame.write("cascades", no_cascades())
             return
         w, h = frame.viewport
-        key = (id(frame.camera), tuple(fd["sun_direction"]), w, h, p)
-        if key == getattr(self, "_fitted", None):
-            return  # a static camera and sun: last frame's cascades still hold
-        self._fitted = key
-        c = fit_cascades(frame.camera, w / h, fd["sun_direction"][:3], frame.scene.bounds,
-                         count=self.cascades, distance=p.distance, split_blend=p.split_blend,
-                         resolution=p.resolution)
+        key = (id(frame.camera), tuple(sun), w, h, p)
+        if key != getattr(self, "_fitted", None):
+            # a static camera and sun keep last frame's cascades: refit only on a change
+            self._fitted = key
+            self._block = self._fit(frame, p)
+        frame.write("cascades", self._block)  # every frame: each frame slot has a copy
+
+    def _fit(self, frame: FrameUpdate, p: CsmShadow.Params) -> np.ndarray:
+        w, h = frame.viewport
+        c = fit_cascades(frame.camera, w / h, frame.data["sun_direction"][:3],
+                         frame.scene.bounds, count=self.cascades, distance=p.distance,
+                         split_blend=p.split_blend, resolution=p.resolution)
+        block = no_cascades()
         for i in range(self.cascades):
-            fd["cascade_view_proj"][i] = c.view_proj[i].T
-        fd["cascade_splits"][: self.cascades] = c.splits
-        fd["shadow_params"] = (self.cascades, p.pcf_radius, p.blend_band, p.fade_start)
-        fd["shadow_bias"] = (p.constant_bias, 0.0, p.normal_offset, p.resolution)
+            block["view_proj"][i] = c.view_proj[i].T
+        block["splits"][: self.cascades] = c.splits
+        block["count"] = self.cascades
+        block["pcf_radius"] = p.pcf_radius
+        block["blend_band"] = p.blend_band
+        block["fade_start"] = p.fade_start
+        block["constant_bias"] = p.constant_bias
+        block["normal_offset"] = p.normal_offset
+        block["map_size"] = p.resolution
+        return block
 
     def record(self, rec: PassRecording) -> None:
         for cascade in range(self.cascades):

@@ -37,6 +37,8 @@ def lit_slots(color: Slot) -> list[Slot]:
         depth_read("depth"),
         sampled("shadow_map", optional=True, sampler=SHADOW_SAMPLER),
         buffer_read("light_grid", optional=True),
+        # how to look the shadow map up (csm_shadow's cascades): wired with shadow_map
+        buffer_read("cascades", Usage.UNIFORM, optional=True),
         color,
     ]
 
@@ -61,6 +63,10 @@ class Forward(Pass):
 
     def setup(self, setup: PassSetup) -> None:
         self.draws = scene_draws(setup.settings)
+        if setup.wired("shadow_map") != setup.wired("cascades"):
+            raise ValueError(
+                f"pass '{self.name}' ({self.type_name}): wire 'shadow_map' and 'cascades' "
+                "together (both written by the csm_shadow pass), or neither")
         base = {} if setup.wired("shadow_map") else {"NO_SHADOWS": "1"}
         if setup.wired("light_grid"):
             base["LIGHT_GRID"] = "1"

@@ -9,7 +9,7 @@ from typing import Any
 from himalaya.graph.pass_api import Pass, PassParams
 from himalaya.graph.recording import PassRecording, PassSetup
 from himalaya.graph.registry import register_pass
-from himalaya.graph.slots import BufferDesc, Slot, buffer_write
+from himalaya.graph.slots import BufferDesc, Slot, Usage, buffer_read, buffer_write
 from himalaya.passes.raster.common import scene_draws, view_stride_bytes
 from himalaya.scene.gpu.build import BUCKETS
 
@@ -27,8 +27,11 @@ class _Cull(Pass):
         size = cls.views(settings) * view_stride_bytes(scene_draws(settings))
         return [buffer_write("commands", BufferDesc(size=size))]
 
+    defines: dict[str, str] = {}
+
     def setup(self, setup: PassSetup) -> None:
-        self.pipeline = setup.compute("raster/gpu_cull.comp", push_constant_size=16 + 4 * 9)
+        self.pipeline = setup.compute("raster/gpu_cull.comp", push_constant_size=16 + 4 * 9,
+                                      defines=self.defines or None)
         self.draws = setup.scene.draw_count if setup.scene is not None else 0
         self.bucket_first = (
             [int(x) for x in setup.scene.arrays.bucket_first] if setup.scene is not None
@@ -58,7 +61,13 @@ class ShadowCull(_Cull):
 
     requires = ("directional_light",)
     view_base = 1
+    defines = {"SHADOW_VIEWS": "1"}
 
     @classmethod
     def views(cls, settings: Mapping[str, Any]) -> int:
         return int(settings.get("shadow_cascades", 4))
+
+    @classmethod
+    def declare(cls, params: PassParams, settings: Mapping[str, Any]) -> Sequence[Slot]:
+        # the cascades csm_shadow fits this frame (written on the host: no ordering)
+        return [*super().declare(params, settings), buffer_read("cascades", Usage.UNIFORM)]
