@@ -5,7 +5,8 @@ block ``u_params`` declared by ``shaders/common/params/TYPE.glsl`` (generated he
 checked by a test), at binding ``PARAMS_BINDING`` (a define the pipeline build adds).
 A parameter change rewrites the block; nothing is re-recorded. Field types: float ->
 float, int -> int, bool -> uint, a Literal of strings -> uint (the choice's index, with
-a ``TYPE_FIELD_CHOICE`` macro per choice), a tuple of 2-4 floats -> vec2-vec4.
+a ``TYPE_FIELD_CHOICE`` macro per choice), a tuple of 2-4 floats -> vec2-vec4. A member
+whose name GLSL reserves (``sample``) gets a ``_`` after it.
 
 Run ``python -m himalaya.graph.uniforms`` to write the headers of every registered pass.
 """
@@ -26,6 +27,19 @@ from himalaya.graph.pass_api import Pass, PassParams
 HEADER_DIR = "common/params"  # relative to shaders/
 
 
+# Words GLSL reserves that make good parameter names: such a member is NAME_ in GLSL.
+GLSL_RESERVED = frozenset({
+    "sample", "input", "output", "filter", "common", "partition", "active", "patch",
+    "precise", "shared", "smooth", "flat", "centroid", "invariant", "buffer", "coherent",
+    "volatile", "restrict", "readonly", "writeonly", "subroutine", "attribute", "varying",
+    "noperspective", "uniform", "layout", "discard", "lowp", "mediump", "highp",
+    "precision", "struct", "union", "enum", "typedef", "template", "this", "resource",
+    "goto", "inline", "noinline", "public", "static", "extern", "external", "interface",
+    "long", "short", "double", "half", "fixed", "unsigned", "superp", "cast", "namespace",
+    "using", "sizeof", "row_major", "texture", "image", "sampler", "in", "out", "inout",
+})
+
+
 @dataclass(frozen=True)
 class Field:
     name: str
@@ -33,6 +47,12 @@ class Field:
     offset: int
     size: int
     choices: tuple[str, ...] = ()  # a Literal's values, by index
+
+    @property
+    def member(self) -> str:
+        """The block member's name in GLSL: the parameter's, with ``_`` after a reserved
+        word (``sample`` is ``u_params.sample_``)."""
+        return f"{self.name}_" if self.name in GLSL_RESERVED else self.name
 
 
 _SCALARS = {float: ("float", "<f4"), int: ("int", "<i4"), bool: ("uint", "<u4")}
@@ -121,7 +141,7 @@ def header_text(type_name: str, cls: type[Pass]) -> str:
     for f in fields(cls.Params):
         unit = (cls.Params.model_fields[f.name].json_schema_extra or {}).get("unit", "")
         note = f"  // {unit}" if unit else ""
-        lines.append(f"    {f.glsl} {f.name};{note}")
+        lines.append(f"    {f.glsl} {f.member};{note}")
     lines += ["} u_params;", "", "#endif", ""]
     return "\n".join(lines)
 

@@ -13,22 +13,21 @@
 layout(local_size_x = 8, local_size_y = 8) in;
 layout(set = 2, binding = 0, rg16f) uniform writeonly image2D u_lut;
 
-layout(push_constant) uniform Push {
-    uint size;
-    uint samples;
-} pc;
+#include "params/ibl_brdf_lut.glsl"
 
 void main() {
     uvec2 id = gl_GlobalInvocationID.xy;
-    if (id.x >= pc.size || id.y >= pc.size) return;
-    vec2 uv = (vec2(id) + 0.5) / float(pc.size);
+    uvec2 size = uvec2(imageSize(u_lut));
+    if (any(greaterThanEqual(id, size))) return;
+    uint samples = uint(u_params.samples);
+    vec2 uv = (vec2(id) + 0.5) / vec2(size);
     float n_dot_v = max(uv.x, MIN_N_DOT_V);
     float alpha = perceptual_to_alpha(uv.y);
     vec3 v = vec3(sqrt(1.0 - n_dot_v * n_dot_v), 0.0, n_dot_v);  // n = +Z
     float g1_v = ibl_smith_g1(n_dot_v, alpha);
     vec2 dfg = vec2(0.0);
-    for (uint i = 0u; i < pc.samples; ++i) {
-        vec3 h = ibl_sample_vndf(hammersley(i, pc.samples), v, alpha);
+    for (uint i = 0u; i < samples; ++i) {
+        vec3 h = ibl_sample_vndf(hammersley(i, samples), v, alpha);
         float v_dot_h = dot(v, h);
         vec3 l = 2.0 * v_dot_h * h - v;
         float n_dot_l = l.z;
@@ -41,5 +40,5 @@ void main() {
         float fc = m2 * m2 * m;
         dfg += vec2(1.0 - fc, fc) * weight;
     }
-    imageStore(u_lut, ivec2(id), vec4(dfg / float(pc.samples), 0.0, 0.0));
+    imageStore(u_lut, ivec2(id), vec4(dfg / float(samples), 0.0, 0.0));
 }

@@ -7,14 +7,12 @@ layout(local_size_x = 8, local_size_y = 8) in;
 layout(set = 2, binding = 0, rgba16f) uniform readonly image2DArray u_src;
 layout(set = 2, binding = 1, rgba16f) uniform writeonly image2DArray u_dst;
 
-layout(push_constant) uniform Push {
-    uint size;  // destination face size; the source is twice that
-} pc;
-
 void main() {
     uvec3 id = gl_GlobalInvocationID;
-    if (id.x >= pc.size || id.y >= pc.size) return;
-    uint src_size = 2u * pc.size;
+    uint size = uint(imageSize(u_dst).x);
+    if (id.x >= size || id.y >= size) return;
+    // the children 2 id + (0|1) tile a face twice this size (the chain is a power of 2)
+    uint src_size = 2u * size;
     vec3 sum = vec3(0.0);
     float weight = 0.0;
     for (uint j = 0u; j < 2u; ++j) {

@@ -9,10 +9,7 @@ layout(set = 2, binding = 0) uniform sampler2D u_equirect;  // texelFetch only
 layout(set = 2, binding = 1, rgba16f) uniform writeonly image2DArray u_environment;
 layout(set = 2, binding = 2, rgba16f) uniform writeonly image2DArray u_mirror;
 
-layout(push_constant) uniform Push {
-    uint size;        // cube face size
-    uint subsamples;  // k: taps per texel along each axis
-} pc;
+#include "params/ibl_to_cube.glsl"
 
 // Texel p of the equirect, continued across both seams: u wraps around, and a row past a
 // pole is the mirrored row on the far side of it (half a turn away in u).
@@ -38,12 +35,13 @@ vec3 sample_equirect(vec3 d) {
 
 void main() {
     uvec3 id = gl_GlobalInvocationID;
-    if (id.x >= pc.size || id.y >= pc.size) return;
-    uint k = max(pc.subsamples, 1u);
+    uint size = uint(imageSize(u_environment).x);  // cube face size
+    if (id.x >= size || id.y >= size) return;
+    uint k = uint(max(u_params.subsamples, 1));  // taps per texel along each axis
     vec3 sum = vec3(0.0);
     for (uint j = 0u; j < k; ++j) {
         for (uint i = 0u; i < k; ++i) {
-            vec2 st = (vec2(id.xy) + (vec2(i, j) + 0.5) / float(k)) / float(pc.size);
+            vec2 st = (vec2(id.xy) + (vec2(i, j) + 0.5) / float(k)) / float(size);
             sum += sample_equirect(cube_direction(id.z, st));
         }
     }

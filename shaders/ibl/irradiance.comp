@@ -10,24 +10,21 @@ layout(local_size_x = 8, local_size_y = 8) in;
 layout(set = 2, binding = 0) uniform sampler2DArray u_source;  // one environment mip
 layout(set = 2, binding = 1, rgba16f) uniform writeonly image2DArray u_irradiance;
 
-layout(push_constant) uniform Push {
-    uint size;         // irradiance face size
-    uint source_size;  // face size of the environment mip in u_source
-} pc;
-
 void main() {
     uvec3 id = gl_GlobalInvocationID;
-    if (id.x >= pc.size || id.y >= pc.size) return;
-    vec3 n = cube_texel_direction(id.z, id.xy, pc.size);
+    uint size = uint(imageSize(u_irradiance).x);
+    if (id.x >= size || id.y >= size) return;
+    uint source_size = uint(textureSize(u_source, 0).x);  // the view is that one mip
+    vec3 n = cube_texel_direction(id.z, id.xy, size);
     vec3 sum = vec3(0.0);
     float weight = 0.0;
     for (uint face = 0u; face < 6u; ++face) {
-        for (uint y = 0u; y < pc.source_size; ++y) {
-            for (uint x = 0u; x < pc.source_size; ++x) {
+        for (uint y = 0u; y < source_size; ++y) {
+            for (uint x = 0u; x < source_size; ++x) {
                 uvec2 p = uvec2(x, y);
-                float w = max(dot(n, cube_texel_direction(face, p, pc.source_size)), 0.0);
+                float w = max(dot(n, cube_texel_direction(face, p, source_size)), 0.0);
                 if (w == 0.0) continue;
-                w *= cube_texel_solid_angle(p, pc.source_size);
+                w *= cube_texel_solid_angle(p, source_size);
                 sum += texelFetch(u_source, ivec3(p, face), 0).rgb * w;
                 weight += w;
             }

@@ -10,35 +10,34 @@ layout(local_size_x = 8, local_size_y = 8) in;
 layout(set = 2, binding = 0) uniform samplerCube u_environment;  // full mip chain
 layout(set = 2, binding = 1, rgba16f) uniform writeonly image2DArray u_prefiltered;
 
-layout(push_constant) uniform Push {
-    uint size;                 // face size of this mip
-    uint samples;
-    float roughness;           // perceptual
-    float environment_size;    // face size of environment mip 0
-    float environment_max_lod;
-} pc;
+#include "params/ibl_prefilter.glsl"
 
 void main() {
     uvec3 id = gl_GlobalInvocationID;
-    if (id.x >= pc.size || id.y >= pc.size) return;
-    vec3 n = cube_texel_direction(id.z, id.xy, pc.size);
-    float alpha = perceptual_to_alpha(pc.roughness);
+    uint size = uint(imageSize(u_prefiltered).x);  // face size of this mip
+    if (id.x >= size || id.y >= size) return;
+    vec3 n = cube_texel_direction(id.z, id.xy, size);
+    uint samples = uint(u_params.samples);
+    float roughness = float(u_params.mip) / float(u_params.specular_mips - 1);  // perceptual
+    float alpha = perceptual_to_alpha(roughness);
+    float environment_size = float(textureSize(u_environment, 0).x);  // mip 0's face
+    float environment_max_lod = float(textureQueryLevels(u_environment) - 1);
     // solid angle of one environment texel at mip 0 (the cube average)
-    float texel_solid_angle = 4.0 * PI / (6.0 * pc.environment_size * pc.environment_size);
+    float texel_solid_angle = 4.0 * PI / (6.0 * environment_size * environment_size);
     vec3 sum = vec3(0.0);
     float weight = 0.0;
-    for (uint i = 0u; i < pc.samples; ++i) {
-        vec3 h = to_world(sample_ggx_half(hammersley(i, pc.samples), alpha), n);
+    for (uint i = 0u; i < samples; ++i) {
+        vec3 h = to_world(sample_ggx_half(hammersley(i, samples), alpha), n);
         float n_dot_h = saturate(dot(n, h));
         vec3 l = 2.0 * n_dot_h * h - n;
         float n_dot_l = dot(n, l);
         if (n_dot_l <= 0.0) continue;
         // pdf(l) = D(h) (n.h) / (4 v.h), and v = n
         float pdf = D_GGX(n_dot_h, alpha) * 0.25;
-        float sample_solid_angle = 1.0 / (float(pc.samples) * pdf + 1e-30);
+        float sample_solid_angle = 1.0 / (float(samples) * pdf + 1e-30);
         // log4(4 * ratio): one mip per factor 4 of solid angle, biased one mip blurrier
         float lod = 0.5 * log2(sample_solid_angle / texel_solid_angle) + 1.0;
-        lod = clamp(lod, 0.0, pc.environment_max_lod);
+        lod = clamp(lod, 0.0, environment_max_lod);
         sum += textureLod(u_environment, l, lod).rgb * n_dot_l;
         weight += n_dot_l;
     }

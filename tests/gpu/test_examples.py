@@ -137,7 +137,7 @@ def test_destroy_frees_everything(vk_ctx):
     assert vk_ctx.memory.stats().bytes_allocated == stats
 
 
-def test_param_change_rerecords_and_changes_image(vk_ctx):
+def test_param_change_rewrites_the_block_and_changes_image(vk_ctx):
     with executor(vk_ctx, "triangle", size=(32, 32)) as ex:
         ex.render(1)
         bright = ex.readback().astype(int)
@@ -145,7 +145,7 @@ def test_param_change_rerecords_and_changes_image(vk_ctx):
         ex.set_params("draw", intensity=0.25)
         ex.render(1)
         dim = ex.readback().astype(int)
-        assert ex.rebuilds == rebuilds  # not structural: same plan, re-recorded
+        assert ex.rebuilds == rebuilds  # not structural: same plan, its Params block rewritten
         center = (16, 16)
         assert dim[center][:3].sum() < bright[center][:3].sum()
 

@@ -17,7 +17,8 @@ UNIFORM = sorted(n for n in REGISTRY.names() if REGISTRY.get(n).uniform_params)
 
 
 def test_some_passes_use_uniform_params():
-    assert {"tonemap", "blend", "pattern", "downsample", "upsample"} <= set(UNIFORM)
+    assert {"tonemap", "blend", "pattern", "downsample", "upsample", "ibl_brdf_lut",
+            "ibl_to_cube", "ibl_prefilter", "triangle", "image_view"} <= set(UNIFORM)
 
 
 @pytest.mark.parametrize("type_name", UNIFORM)
@@ -49,7 +50,8 @@ def test_std140_layout_and_packing():
 
 
 @pytest.mark.gpu
-@pytest.mark.parametrize("type_name", ["tonemap", "pattern", "upsample"])
+@pytest.mark.parametrize("type_name", ["tonemap", "pattern", "upsample", "ibl_prefilter",
+                                       "image_view"])
 def test_offsets_are_the_shaders(vk_ctx, type_name):
     import json
     import subprocess
@@ -58,7 +60,8 @@ def test_offsets_are_the_shaders(vk_ctx, type_name):
     from himalaya.rhi.reflection import tool
 
     shader = {"tonemap": "passes/tonemap.comp", "pattern": "examples/pattern.comp",
-              "upsample": "post/upsample.comp"}[type_name]
+              "upsample": "post/upsample.comp", "ibl_prefilter": "ibl/prefilter.comp",
+              "image_view": "ui/image_view.comp"}[type_name]
     spirv = vk_ctx.pipelines.shaders.compile(shader, {"PARAMS_BINDING": "9"}, "compute")
     with tempfile.NamedTemporaryFile(suffix=".spv") as f:
         f.write(spirv)

@@ -80,8 +80,10 @@ def source_slot(plan: Plan, source: str):
     planned = plan.pass_(view_name(source))
     assert planned.type == "image_view" and planned.kind == "compute"
     slots = {s.slot: s for s in planned.slots}
-    assert [s.slot for s in planned.slots] == ["source", "out"]  # set-2 bindings 0, 1
+    # set-2 bindings 0, 1 and the uniform Params block at 2
+    assert [s.slot for s in planned.slots] == ["source", "out", "params"]
     assert (slots["out"].usage, slots["out"].binding) == ("storage_write", 1)
+    assert (slots["params"].usage, slots["params"].binding) == ("uniform", 2)
     assert slots["out"].resource == view_name(source)
     return slots["source"]
 
@@ -194,8 +196,10 @@ def test_every_shader_variant_compiles():
     compiler = ShaderCompiler()
     for samples in (1, 2, 4, 8):
         for layered in ("0", "1"):
-            assert compiler.compile("ui/image_view.comp",
-                                    {"SAMPLES": str(samples), "LAYERED": layered})
+            for depth in ("0", "1"):
+                assert compiler.compile("ui/image_view.comp", {
+                    "SAMPLES": str(samples), "LAYERED": layered, "SOURCE_DEPTH": depth,
+                    "PARAMS_BINDING": "2"})
 
 
 # -- on lavapipe ------------------------------------------------------------------------
@@ -319,7 +323,7 @@ outputs: [picked]
 
 
 @pytest.mark.gpu
-def test_nan_and_inf_show_magenta_and_negatives_black(vk_ctx):
+def test_nan_and_inf_show_magenta_and_negatives_black(vk_ctx, monkeypatch):
     from himalaya.graph.executor import Executor
 
     w, h = 64, 32
@@ -328,7 +332,11 @@ def test_nan_and_inf_show_magenta_and_negatives_black(vk_ctx):
         ex.render(1)
         src = ex.readback("bad")
         rgb = ex.readback()
-        ex.set_params("view", mode="r")  # a knob: re-recorded, same plan
+        recorded = []
+        monkeypatch.setattr(ex, "_record", lambda: recorded.append(1))
+        rebuilds = ex.rebuilds
+        ex.set_params("view", mode="r")  # a knob: its block rewritten, nothing recorded
+        assert recorded == [] and ex.rebuilds == rebuilds
         ex.render(1)
         red = ex.readback()
     q = w // 4
@@ -348,19 +356,20 @@ def test_nan_and_inf_show_magenta_and_negatives_black(vk_ctx):
     assert (red[..., 3] == 255).all() and (rgb[..., 3] == 255).all()
 
 
-def test_push_constants_match_the_shader_block():
-    from himalaya.passes.ui.image_view import PUSH_FORMAT, push_constants
+def test_the_shader_reads_the_raw_knobs_from_the_params_block():
+    from himalaya.graph.uniforms import fields, pack
 
-    data = push_constants(ImageView.Params(layer=2, sample=-1, exposure=1.0))
-    mode, check, layer, sample, encoded, letterbox, metered, scale, lo, hi, bar = (
-        struct.unpack(PUSH_FORMAT, data))
-    assert (mode, check, layer, sample, encoded, letterbox, metered) == (0, 15, 2, -1, 0, 1, 0)
-    assert (scale, lo, hi) == (2.0, 0.0, 1.0) and bar == pytest.approx(BAR_GREY)
+    P = ImageView.Params
+    assert ImageView.uniform_params
+    # raw values, not what display_mode() resolves: the shader resolves them
+    data = pack(P(mode="auto", exposure=1.0, layer=2, sample=-1))
+    by_name = {f.name: f for f in fields(P)}
+    mode = by_name["mode"]
+    assert struct.unpack_from("<I", data, mode.offset) == (mode.choices.index("auto"),)
+    assert struct.unpack_from("<f", data, by_name["exposure"].offset) == (1.0,)
+    assert struct.unpack_from("<2i", data, by_name["layer"].offset) == (2, -1)
     shader = (Path(__file__).resolve().parents[2] / "shaders/ui/image_view.comp").read_text()
-    block = shader.split("uniform Push {")[1].split("}")[0]
-    fields = [ln for ln in block.splitlines() if ";" in ln]
-    assert struct.calcsize(PUSH_FORMAT) == 4 * len(fields)  # all 4-byte members
-
+    assert "push_constant" not in shader and '#include "params/image_view.glsl"' in shader
 
 
 def test_params_that_do_not_match_the_image_are_an_error():

@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import struct
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from himalaya.graph.pass_api import Pass, PassParams, knob
+from himalaya.graph.pass_api import Pass, PassParams, knob, structural
 from himalaya.graph.recording import PassRecording, PassSetup
 from himalaya.graph.registry import register_pass
 from himalaya.graph.slots import ImageSpec, Slot, color_attachment
@@ -15,11 +14,13 @@ from himalaya.graph.slots import ImageSpec, Slot, color_attachment
 @register_pass("triangle")
 class Triangle(Pass):
     kind = "graphics"
+    uniform_params = True
 
     class Params(PassParams):
         intensity: float = knob(1.0, "radiance of the vertex colours", unit="W/(sr·m²)",
                                 ge=0.0, le=1e4)
-        background: tuple[float, float, float] = knob(
+        # structural: the clear value is part of the attachment the graph describes
+        background: tuple[float, float, float] = structural(
             (0.0, 0.0, 0.0), "clear colour (linear radiance)")
 
     @classmethod
@@ -28,13 +29,9 @@ class Triangle(Pass):
         return [color_attachment("color", ImageSpec("rgba16f"), clear=(*params.background, 1.0))]
 
     def setup(self, setup: PassSetup) -> None:
-        self.pipeline = setup.graphics(
-            "examples/triangle.vert", "examples/triangle.frag", push_constant_size=4, cull="none"
-        )
+        self.pipeline = setup.graphics("examples/triangle.vert", "examples/triangle.frag",
+                                       cull="none")
 
     def record(self, rec: PassRecording) -> None:
-        p = self.params
-        assert isinstance(p, Triangle.Params)
         rec.bind(self.pipeline)
-        rec.push_constants(self.pipeline, struct.pack("<f", p.intensity))
         rec.draw(3)

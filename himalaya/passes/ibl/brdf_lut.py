@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import struct
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -15,6 +14,7 @@ from himalaya.graph.slots import ImageSpec, Size, Slot, storage_write
 @register_pass("ibl_brdf_lut")
 class BrdfLut(Pass):
     kind = "compute"
+    uniform_params = True
 
     class Params(PassParams):
         size: int = structural(128, "LUT resolution", unit="texels", ge=1, le=4096)
@@ -27,12 +27,8 @@ class BrdfLut(Pass):
                                                                       params.size)))]
 
     def setup(self, setup: PassSetup) -> None:
-        self.pipeline = setup.compute("ibl/brdf_lut.comp", push_constant_size=8)
+        self.pipeline = setup.compute("ibl/brdf_lut.comp")
 
     def record(self, rec: PassRecording) -> None:
-        p = self.params
-        assert isinstance(p, BrdfLut.Params)
-        n = rec.extent("lut")[0]
         rec.bind(self.pipeline)
-        rec.push_constants(self.pipeline, struct.pack("<2I", n, p.samples))
-        rec.dispatch(-(-n // 8), -(-n // 8), 1)
+        rec.dispatch_image("lut", local=(8, 8))

@@ -3,7 +3,6 @@ solid angle (wire src to environment@mip{m - 1} and dst to environment@mip{m})."
 
 from __future__ import annotations
 
-import struct
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -22,10 +21,9 @@ class CubeDownsample(Pass):
         return [storage_read("src"), storage_write("dst")]
 
     def setup(self, setup: PassSetup) -> None:
-        self.pipeline = setup.compute("ibl/downsample.comp", push_constant_size=4)
+        self.pipeline = setup.compute("ibl/downsample.comp")
 
     def record(self, rec: PassRecording) -> None:
         n = rec.extent("dst")[0]
         rec.bind(self.pipeline)
-        rec.push_constants(self.pipeline, struct.pack("<I", n))
         rec.dispatch(-(-n // 8), -(-n // 8), 6)

@@ -3,7 +3,6 @@ one mip of the environment cube (wire source to a small mip, e.g. environment@mi
 
 from __future__ import annotations
 
-import struct
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -16,6 +15,8 @@ from himalaya.graph.slots import ImageSpec, Size, Slot, sampled, storage_write
 @register_pass("ibl_irradiance")
 class Irradiance(Pass):
     kind = "compute"
+    # no uniform_params: its one parameter is structural, and the shader reads both face
+    # sizes off the bound images, so a block would be empty
 
     class Params(PassParams):
         size: int = structural(32, "face size of the irradiance cube", unit="texels",
@@ -32,10 +33,9 @@ class Irradiance(Pass):
         ]
 
     def setup(self, setup: PassSetup) -> None:
-        self.pipeline = setup.compute("ibl/irradiance.comp", push_constant_size=8)
+        self.pipeline = setup.compute("ibl/irradiance.comp")
 
     def record(self, rec: PassRecording) -> None:
         n = rec.extent("irradiance")[0]
         rec.bind(self.pipeline)
-        rec.push_constants(self.pipeline, struct.pack("<2I", n, rec.extent("source")[0]))
         rec.dispatch(-(-n // 8), -(-n // 8), 6)

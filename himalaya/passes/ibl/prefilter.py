@@ -4,7 +4,6 @@ mip / (specular_mips - 1). Wire prefiltered to prefiltered@mip{m} and pass mip: 
 
 from __future__ import annotations
 
-import struct
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -17,6 +16,7 @@ from himalaya.graph.slots import Slot, sampled, storage_write
 @register_pass("ibl_prefilter")
 class Prefilter(Pass):
     kind = "compute"
+    uniform_params = True
 
     class Params(PassParams):
         mip: int = knob(1, "the prefiltered mip this pass writes", ge=1, le=14)
@@ -29,15 +29,9 @@ class Prefilter(Pass):
         return [sampled("environment", sampler="linear_clamp"), storage_write("prefiltered")]
 
     def setup(self, setup: PassSetup) -> None:
-        self.pipeline = setup.compute("ibl/prefilter.comp", push_constant_size=20)
+        self.pipeline = setup.compute("ibl/prefilter.comp")
 
     def record(self, rec: PassRecording) -> None:
-        p = self.params
-        assert isinstance(p, Prefilter.Params)
         n = rec.extent("prefiltered")[0]
-        env = rec.subresource("environment")
         rec.bind(self.pipeline)
-        rec.push_constants(self.pipeline, struct.pack(
-            "<2I3f", n, p.samples, p.mip / (p.specular_mips - 1),
-            float(rec.extent("environment")[0]), float(env.mips - 1)))
         rec.dispatch(-(-n // 8), -(-n // 8), 6)

@@ -3,7 +3,6 @@ texels into the prefiltered cube's mip 0 (roughness 0 is the environment itself)
 
 from __future__ import annotations
 
-import struct
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -16,6 +15,7 @@ from himalaya.graph.slots import FULL_MIPS, ImageSpec, Size, Slot, sampled, stor
 @register_pass("ibl_to_cube")
 class EquirectToCube(Pass):
     kind = "compute"
+    uniform_params = True
 
     class Params(PassParams):
         cube_size: int = structural(256, "face size of the environment cube (a power of 2)",
@@ -37,12 +37,9 @@ class EquirectToCube(Pass):
         ]
 
     def setup(self, setup: PassSetup) -> None:
-        self.pipeline = setup.compute("ibl/equirect_to_cube.comp", push_constant_size=8)
+        self.pipeline = setup.compute("ibl/equirect_to_cube.comp")
 
     def record(self, rec: PassRecording) -> None:
-        p = self.params
-        assert isinstance(p, EquirectToCube.Params)
         n = rec.extent("environment")[0]
         rec.bind(self.pipeline)
-        rec.push_constants(self.pipeline, struct.pack("<2I", n, p.subsamples))
         rec.dispatch(-(-n // 8), -(-n // 8), 6)

@@ -12,7 +12,10 @@ value in ``.r``, so ``source_kind`` only picks the ``auto`` display), so those f
 structural and must match the image: fill them with ``source_params(plan, name)`` from
 the plan the picker lists. ``record`` checks them
 against the bound image, so a mismatch is an error that says what to do, not a
-validation message.
+validation message. The other fields reach the shader as they are, in the uniform block
+``u_params`` (``uniform_params``), and the shader resolves ``auto`` the way
+``display_mode`` does: changing how an image is shown rewrites the block and records
+nothing.
 
 How values become display values (written as display-encoded code values into an rgba8
 UNORM image, like the tonemap pass's ``ldr``):
@@ -43,7 +46,6 @@ layer (``layer``) or, with ``layer: -1``, all layers tiled in a near-square grid
 
 from __future__ import annotations
 
-import struct
 from collections.abc import Callable, Mapping, Sequence
 from typing import TYPE_CHECKING, Any, Literal
 
@@ -67,19 +69,13 @@ ENCODED_FORMATS = ("rgba8", "bgra8")
 UNIT_PRESERVING_TYPES = ("msaa_resolve",)
 RADIANCE_READERS = (("tonemap", "color"),)
 
-# Shader display modes (shaders/ui/image_view.comp)
-_MODES = {"rgb": 0, "r": 1, "g": 2, "b": 3, "a": 4, "normal": 5, "depth_log": 6,
-          "depth_linear": 7}
-_CHANNEL_BIT = {"r": 1, "g": 2, "b": 4, "a": 8}
-# struct Push in shaders/ui/image_view.comp
-PUSH_FORMAT = "<2I2i3I4f"  # mode check layer sample encoded letterbox metered | scale lo hi bar
-PUSH_SIZE = struct.calcsize(PUSH_FORMAT)
 BAR_GREY = 0.08  # display value of the letterbox bars: not black, so black content shows
 
 
 @register_pass("image_view")
 class ImageView(Pass):
     kind = "compute"
+    uniform_params = True
 
     class Params(PassParams):
         # -- the source, as the plan describes it (fill with source_params) -------------
@@ -134,9 +130,10 @@ class ImageView(Pass):
         p = self.params
         assert isinstance(p, ImageView.Params)
         defines = {"SAMPLES": str(p.source_samples),
-                   "LAYERED": "1" if p.source_layers > 1 else "0"}
-        self.pipeline = setup.compute("ui/image_view.comp", defines=defines,
-                                      push_constant_size=PUSH_SIZE)
+                   "LAYERED": "1" if p.source_layers > 1 else "0",
+                   "SOURCE_DEPTH": "1" if p.source_kind == "depth" else "0",
+                   "BAR_GREY": repr(BAR_GREY)}
+        self.pipeline = setup.compute("ui/image_view.comp", defines=defines)
 
     def record(self, rec: PassRecording) -> None:
         p = self.params
@@ -149,12 +146,12 @@ class ImageView(Pass):
                 f"{p.source_layers}; fill them with himalaya.passes.ui.image_view."
                 "source_params(plan, name)")
         rec.bind(self.pipeline)
-        rec.push_constants(self.pipeline, push_constants(p))
         rec.dispatch_image("out", local=(8, 8))
 
 
 def display_mode(p: ImageView.Params) -> str:
-    """The shader mode that ``p.mode`` (and ``depth_scale``) resolve to."""
+    """What ``p.mode`` (and ``depth_scale``) resolve to: rgb, r/g/b/a, normal, depth_log
+    or depth_linear, as display_mode() in shaders/ui/image_view.comp resolves them."""
     mode = p.mode
     if mode == "auto" and p.source_kind == "depth":
         mode = "depth"
@@ -166,28 +163,6 @@ def display_mode(p: ImageView.Params) -> str:
             scale = "linear" if p.source_layers > 1 else "log"
         return f"depth_{scale}"
     return mode
-
-
-def push_constants(p: ImageView.Params) -> bytes:
-    mode = display_mode(p)
-    if mode in _CHANNEL_BIT:
-        check = _CHANNEL_BIT[mode]
-    elif mode.startswith("depth"):
-        check = 1
-    else:
-        # the channels the format has: the others read as 0 or 1 (depth formats: only R)
-        channels = 1 if p.source_kind == "depth" else p.source_channels
-        check = (1 << channels) - 1
-    if mode == "depth_log":
-        lo, hi = -p.depth_decades * 3.321928094887362, 0.0  # log2 of 10^-decades .. 1
-    else:
-        lo, hi = p.depth_range
-    if hi == lo:  # a zero-width range would divide by zero; make it a step at lo
-        hi = lo + 1e-30
-    return struct.pack(
-        PUSH_FORMAT, _MODES[mode], check, p.layer, p.sample,
-        int(p.source_encoded), int(p.letterbox), int(p.metered),
-        2.0 ** p.exposure, lo, hi, BAR_GREY)
 
 
 def source_params(

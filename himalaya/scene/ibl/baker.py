@@ -25,7 +25,9 @@ log = logging.getLogger("himalaya.ibl")
 # The largest finite float16: every baked image is rgba16f/rg16f.
 FP16_MAX = 65504.0
 # Shared GLSL the bake shaders include; part of the cache key with the shaders themselves.
-_INCLUDES = ("common/brdf.glsl", "common/sampling.glsl", "ibl/cube.glsl", "ibl/vndf.glsl")
+_INCLUDES = ("common/brdf.glsl", "common/sampling.glsl", "ibl/cube.glsl", "ibl/vndf.glsl",
+             "common/params/ibl_to_cube.glsl", "common/params/ibl_prefilter.glsl",
+             "common/params/ibl_brdf_lut.glsl")
 _SHADERS = ("ibl/equirect_to_cube.comp", "ibl/downsample.comp", "ibl/irradiance.comp",
             "ibl/prefilter.comp", "ibl/brdf_lut.comp")
 # the bake, as a graph (its passes are himalaya.passes.ibl)
