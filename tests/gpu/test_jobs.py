@@ -68,3 +68,59 @@ def test_run_with_progress_and_a_failing_sink(vk_ctx):
         with pytest.raises(RuntimeError, match="disk full"):
             ex.run(Job(2, sinks=(Sink(("ldr",), broken),)), progress=False)
         ex.render_frame()  # the executor is still usable
+
+
+def test_an_open_ended_job_runs_until_cancelled(vk_ctx):
+    got: list[int] = []
+    with pytest.raises(ValueError, match="every > 0"):
+        Job(None, sinks=(Sink(("accum",), lambda i, images: None),))  # "after the last"
+    job = Job(None, sinks=(Sink(("accum",), lambda i, images: got.append(i), every=2),),
+              name="accumulation")
+    with Executor(vk_ctx, EXAMPLES / "temporal.yaml", CompileOptions(viewport=(16, 16))) as ex:
+        run = ex.start(job)
+        assert job.open_ended and run.deliveries is None
+        for i in range(6):
+            assert run.step()  # always more to do
+            assert int(ex.frame_data["iteration"]) == i
+        assert run.progress() is None and run.eta() is None and not run.done()
+        rate = run.rate()
+        assert rate is not None and rate > 0
+        with pytest.raises(ValueError, match="open-ended"):
+            run.finish()
+        ex.wait_idle()
+        run.step()  # delivers what is done, without waiting
+        assert got == [1, 3, 5] and run.written == 3
+        run.cancel()
+        assert int(ex.frame_data["iteration"]) == 0
+        # there is no end to run to: refused, and the executor is out of the job
+        with pytest.raises(ValueError, match="no end to run to"):
+            ex.run(Job(None, name="forever"), progress=False)
+        ex.render_frame()
+
+
+def test_rate_and_eta_of_a_job(vk_ctx):
+    with Executor(vk_ctx, EXAMPLES / "temporal.yaml", CompileOptions(viewport=(16, 16))) as ex:
+        run = ex.start(Job(6))
+        assert run.rate() is None and run.eta() is None  # nothing measured yet
+        run.step()
+        assert run.rate() is None  # one submission is no interval
+        for _ in range(3):
+            run.step()
+        rate, eta = run.rate(), run.eta()
+        assert rate is not None and rate > 0
+        assert eta == pytest.approx(2 / rate)
+        run.finish()
+        assert run.eta() == 0.0 and run.rate() is not None
+
+
+def test_a_step_presents_the_target_it_is_given(vk_ctx):
+    """The target goes to render_frame as it is: a plan that does not present refuses
+    one, and nothing counts as submitted."""
+    with Executor(vk_ctx, EXAMPLES / "temporal.yaml", CompileOptions(viewport=(16, 16))) as ex:
+        run = ex.start(Job(2))
+        with pytest.raises(ValueError, match="PresentTarget"):
+            run.step(object())  # type: ignore[arg-type]
+        assert run.submitted == 0
+        run.step()
+        assert run.submitted == 1
+        run.cancel()

@@ -7,6 +7,7 @@ fewest frames ImGui allows (see ``click``)."""
 from __future__ import annotations
 
 import importlib.util
+import re
 from pathlib import Path
 from typing import Any
 
@@ -16,6 +17,7 @@ from himalaya.app.viewer.compose import PICK_PASS
 from himalaya.app.viewer.panels import Rect
 from himalaya.app.viewer.session import Message
 
+PT = Path(__file__).resolve().parents[2] / "pipelines" / "reference_pt.yaml"
 # Frames cost what they cover, so each test runs at the smallest size its clicks fit in
 # (380 wide, the panel is 16 pixels shorter than the window)
 SIZE = (480, 360)
@@ -158,3 +160,32 @@ def test_a_failing_panel_is_shown_and_the_frames_go_on(make_viewer, monkeypatch)
     assert "boom" in viewer.session.errors.pop("ui").text
     monkeypatch.undo()
     steps(viewer, 1)
+
+
+
+def test_the_path_tracer_panel_shows_the_accumulation_job_progress(make_viewer):
+    target = 16
+    viewer = started(make_viewer, size=(400, 300), pipeline=PT,
+                     overrides={"trace": {"target_samples": target, "max_bounces": 1}})
+    monitor, texts = viewer.monitor, viewer.panels.item_texts
+    select(viewer, "PT")
+    assert "pt/progress" in viewer.panels.item_rects  # the bar
+    shown = []
+    while monitor.samples < target:
+        steps(viewer, 1)
+        shown.append((texts["pt/progress"], texts["pt/rate"]))
+    steps(viewer, 1)  # the panel draws before the frame: the last sample a frame later
+    # each sample on its way as "n / target" with the pace and the time left
+    assert len(shown) > 1
+    counts = [int(bar.split(" / ")[0]) for bar, _ in shown]
+    assert counts == list(range(counts[0], target))
+    assert all(bar == f"{n} / {target} spp" for n, (bar, _) in zip(counts, shown, strict=True))
+    assert all(re.fullmatch(r"[\d.]+ samples/s, ETA \d+:\d\d", rate) for _, rate in shown)
+    assert texts["pt/progress"] == f"{target} / {target} spp"
+    assert re.fullmatch(r"target reached at [\d.]+ samples/s", texts["pt/rate"])
+    assert monitor.run is not None and monitor.run.done()
+    # no target: an open-ended count
+    assert viewer.session.set_param("trace", target_samples=0)
+    steps(viewer, 3)
+    assert texts["pt/progress"] == f"{monitor.samples - 1} samples (open-ended)"
+    assert texts["pt/rate"].endswith(" samples/s") and monitor.run.progress() is None

@@ -24,12 +24,13 @@ def renderer(vk_ctx):
     imgui_backend.shutdown(vk_ctx)  # the denoised image's texture
 
 
-def frames_until(renderer, monitor, condition, limit=200):
-    """Render and update until ``condition()``; the frames it took."""
+def frames_until(renderer, monitor, condition, limit=200, render=None):
+    """Render (``render``, or a plain frame) and update until ``condition()``; the frames
+    it took."""
     for n in range(limit):
         if condition():
             return n
-        renderer.executor.render_frame()
+        (render or renderer.executor.render_frame)()
         monitor.update()
     raise AssertionError("timed out")
 
@@ -137,5 +138,57 @@ def test_an_auto_denoise_due_while_a_readback_is_in_flight_follows_it(renderer,
         renderer.executor.wait_idle()  # that readback is done: the next update takes it
         frames_until(renderer, m, lambda: m.denoised_texture() is not None)
         assert m.denoised_samples == 5  # the first frame after 4 that could
+    finally:
+        m.close()
+
+
+@pytest.mark.gpu
+def test_the_accumulation_is_a_job_that_ends_at_its_target(renderer):
+    from himalaya.app.viewer.pt_monitor import PathTracingMonitor
+
+    m = PathTracingMonitor(renderer)  # checks every 64 samples: 3 is no multiple
+    ex = renderer.executor
+    try:
+        m.render_frame()
+        run = m.run
+        assert run is not None and run.job.iterations == 3 and run.progress() == 1 / 3
+        m.update()
+        for _ in range(2):
+            m.render_frame()
+            m.update()
+        assert run.done() and m.complete and m.samples == 3 and m.eta == 0.0
+        rate = m.rate
+        assert rate is not None and rate > 0
+        # done: plain frames from here on, the job (and its rate) as it ended
+        frames = ex.total_frames
+        m.render_frame()
+        assert ex.total_frames == frames + 1 and run.submitted == 3 and m.rate == rate
+        # the last sample is counted, though no multiple of check_every
+        frames_until(renderer, m, lambda: m.rejected_at == 3, render=m.render_frame)
+        assert m.rejected == 0
+        # a parameter change is another accumulation: another job, open-ended at 0
+        renderer.set("trace", target_samples=0)
+        assert m.rate is None and not m.complete  # the old job is not this one's
+        m.render_frame()
+        assert m.run is not run and m.run is not None and m.run.progress() is None
+        open_ended = m.run
+        ex.reset_accumulation()  # what a camera move does: it is cancelled
+        m.render_frame()
+        assert m.run is not open_ended and m.run.submitted == 1 and m.samples == 1
+    finally:
+        m.close()
+    assert m.run is None
+
+
+@pytest.mark.gpu
+def test_auto_denoise_also_denoises_the_last_sample_of_the_job(renderer):
+    pytest.importorskip("pyoidn")
+    from himalaya.app.viewer.pt_monitor import PathTracingMonitor
+
+    m = PathTracingMonitor(renderer)
+    m.auto_every = 2  # the target, 3, is no multiple: the job's end asks for it
+    try:
+        frames_until(renderer, m, lambda: m.denoised_samples == 3, render=m.render_frame)
+        assert m.complete and m.denoised_texture() is not None
     finally:
         m.close()

@@ -99,10 +99,13 @@ def test_switching_raster_to_path_tracing_and_back(make_viewer):
     assert all(p.kind != "graphics" or p.type == "imgui_overlay" for p in session.plan.passes)
     steps(viewer, 4)
     assert viewer.monitor.samples >= 4 and viewer.monitor.rejected == 0
+    run = viewer.monitor.run  # the accumulation's job, presenting each sample
+    assert run is not None and run.submitted == viewer.monitor.samples
     traced = shot(viewer)
     assert np.abs(traced - raster).mean() > 1
     assert session.switch_pipeline(RASTER)
     back = shot(viewer)
+    assert viewer.monitor.run is None  # raster frames are no job
     assert np.abs(back - raster).max() <= 2
 
 
@@ -162,6 +165,8 @@ def test_the_path_tracing_panel_state_and_background_denoise(make_viewer):
     steps(viewer, 3)
     m = viewer.monitor
     assert m.active and m.samples == 3
+    run = m.run
+    assert run is not None and run.submitted == 3 and run.progress() is None  # open-ended
     m.denoise_now()
     m.wait()
     assert m.denoised_texture() is not None and m.denoised_samples == 3
@@ -169,6 +174,7 @@ def test_the_path_tracing_panel_state_and_background_denoise(make_viewer):
     # moving the camera starts a new accumulation: the denoised image no longer applies
     steps(viewer, 1, inputs=InputFrame(held=frozenset({"forward"})))
     assert m.samples <= 1 and m.denoised_texture() is None
+    assert m.run is not run and m.run.submitted == m.samples
 
 
 def test_a_broken_shader_edit_shows_file_and_line_and_a_fix_reloads(make_viewer, tmp_path):

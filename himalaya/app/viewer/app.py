@@ -244,7 +244,8 @@ class Viewer:
         acquired = self.swapchain.acquire(slot, capture=capture)
         if acquired is None:
             return False  # out of date: recreated next step
-        ex.render_frame(acquired.target)
+        # a path-traced accumulation's frames are its job's iterations
+        self.monitor.render_frame(acquired.target)
         host_ms = (time.perf_counter() - frame_start) * 1e3
         self.swapchain.present(acquired)
         self.frames += 1

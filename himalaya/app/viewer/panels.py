@@ -8,7 +8,8 @@ frame describes one plan.
 Test hook: with ``record_items`` set, ``item_rects`` holds the screen rectangles of the
 tabs, buttons and selectables drawn last frame (keys like "tab/Params",
 "pipeline/reference_pt.yaml", "params/tonemap/save to YAML"), so tests can click them
-through ImGui's own input queue.
+through ImGui's own input queue, and ``item_texts`` the text of some of them (the path
+tracer's progress: "pt/progress", "pt/rate").
 """
 
 from __future__ import annotations
@@ -67,12 +68,14 @@ class Panels:
         self.tab: str | None = None  # the tab drawn last (tests check their clicks)
         self.record_items = False
         self.item_rects: dict[str, Rect] = {}
+        self.item_texts: dict[str, str] = {}
         self._pending: list[Callable[[], Any]] = []
         self._triangles: tuple[Any, int] | None = None  # (scene, count): counted once
 
     def draw(self, status: ViewerStatus) -> None:
         if self.record_items:
             self.item_rects.clear()
+            self.item_texts.clear()
         state = imgui.internal.ErrorRecoveryState()
         imgui.internal.error_recovery_store_state(state)
         try:
@@ -274,9 +277,7 @@ class Panels:
             _dim_wrapped("the running pipeline does not path trace; choose "
                          "reference_pt.yaml under Pipeline")
             return
-        target = f" of {m.target} (target reached)" if m.target and m.samples >= m.target \
-            else f" of {m.target}" if m.target else ""
-        imgui.text(f"samples per pixel: {m.samples}{target}")
+        self._pt_progress(m)
         color = GREEN if m.rejected == 0 else RED
         counted = f" (counted at {m.rejected_at} spp)" if m.rejected_at else ""
         imgui.text_colored(color, f"rejected (NaN/Inf) samples: {m.rejected}{counted}")
@@ -299,6 +300,21 @@ class Panels:
             imgui.push_text_wrap_pos(0.0)
             imgui.text_colored(RED, m.error)
             imgui.pop_text_wrap_pos()
+
+    def _pt_progress(self, m: PathTracingMonitor) -> None:
+        """The accumulation's job: a bar to the target with its rate and time left, or
+        the count of an open-ended one."""
+        if not m.target:
+            text = f"{m.samples} samples (open-ended)"
+            imgui.text(text)
+            self._record("pt/progress", text)
+        else:
+            text = f"{m.samples} / {m.target} spp"
+            imgui.progress_bar(min(m.samples / m.target, 1.0), imgui.ImVec2(-1, 0), text)
+            self._record("pt/progress", text)
+        rate = _rate_text(m.rate, m.eta, m.target > 0 and m.samples >= m.target)
+        imgui.text_colored(DIM, rate)
+        self._record("pt/rate", rate)
 
     # -- overlays ---------------------------------------------------------------------------
 
@@ -354,10 +370,12 @@ class Panels:
     def _act(self, action: Callable[..., Any], *args: Any, **kwargs: Any) -> None:
         self._pending.append(functools.partial(action, *args, **kwargs))
 
-    def _record(self, key: str) -> None:
+    def _record(self, key: str, text: str | None = None) -> None:
         if self.record_items:
             lo, hi = imgui.get_item_rect_min(), imgui.get_item_rect_max()
             self.item_rects[key] = (lo.x, lo.y, hi.x, hi.y)
+            if text is not None:
+                self.item_texts[key] = text
 
     def _recover(self, state: Any, exc: Exception) -> None:
         """Close what the failed panel left open, so that the frame still ends (else
@@ -374,6 +392,23 @@ class Panels:
         if old is None or old.text != text:  # once, not every frame
             log.exception("%s", text)
             self.session.errors["ui"] = Message(text)
+
+
+def _rate_text(rate: float | None, eta: float | None, reached: bool) -> str:
+    """The accumulation's pace: samples per second and, toward a target, the time left."""
+    if reached:
+        return "target reached" + (f" at {rate:.1f} samples/s" if rate else "")
+    if rate is None:
+        return "measuring samples/s"
+    left = f", ETA {_clock(eta)}" if eta is not None else ""
+    return f"{rate:.1f} samples/s{left}"
+
+
+def _clock(seconds: float) -> str:
+    """``seconds`` as m:ss, or h:mm:ss from an hour on (tqdm's way)."""
+    m, s = divmod(max(0, round(seconds)), 60)
+    h, m = divmod(m, 60)
+    return f"{h}:{m:02d}:{s:02d}" if h else f"{m}:{s:02d}"
 
 
 def _draw_params(pass_name: str, params: Any, hidden: Collection[str] = ()) -> dict[str, Any]:

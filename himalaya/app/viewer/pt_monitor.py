@@ -1,5 +1,10 @@
-"""The viewer's side of the path tracer: its sample count, its rejected samples, and
-OIDN denoising, none of which makes the render loop wait.
+"""The viewer's side of the path tracer: its accumulation as a job, its sample count,
+its rejected samples, and OIDN denoising, none of which makes the render loop wait.
+
+Each accumulation (one ``Executor.accumulation_epoch``) is a JobRun of target_samples
+iterations, open-ended at 0, whose iterations are the viewer's frames (``render_frame``):
+it measures the rate and the time left, and ends the accumulation at its target, after
+which the viewer renders plain frames (the path tracer keeps the image as it is).
 
 The accumulation is read back with ``Executor.read_later``: copies made on the GPU right
 after a frame, picked up by a later frame once they are done. The denoiser's worker
@@ -14,9 +19,12 @@ from __future__ import annotations
 import logging
 from collections import deque
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from himalaya.graph.executor.jobs import JobRun
 
 log = logging.getLogger("himalaya.viewer")
 
@@ -63,6 +71,8 @@ class PathTracingMonitor:
         # freed here on the render thread
         self._finished: deque[Any] = deque()
         self.error: str | None = None
+        self.run: JobRun | None = None  # the job of the accumulation ``render_frame`` adds to
+        self._run_epoch: int | None = None  # the accumulation ``run`` was decided for
 
     # -- state ------------------------------------------------------------------------------
 
@@ -115,11 +125,42 @@ class PathTracingMonitor:
     def denoised_samples(self) -> int:
         return self._shown.samples if self._shown is not None else 0
 
+    @property
+    def rate(self) -> float | None:
+        """Samples per second of the current accumulation (None: not measured yet)."""
+        run = self._current_run()
+        return run.rate() if run is not None else None
+
+    @property
+    def eta(self) -> float | None:
+        """Seconds until the target is reached (None: no target, or no rate yet)."""
+        run = self._current_run()
+        return run.eta() if run is not None else None
+
+    @property
+    def complete(self) -> bool:
+        """The current accumulation's job has taken its last sample (its target)."""
+        run = self._current_run()
+        return run is not None and run.done()
+
     # -- per frame --------------------------------------------------------------------------
+
+    def render_frame(self, target: Any = None) -> None:
+        """The viewer's frame (``target``: its PresentTarget): the next iteration of the
+        current accumulation's job, or a plain frame where there is none (the plan does
+        not path trace) or it is done."""
+        run = self._accumulation()
+        if run is None or run.done():
+            self.renderer.executor.render_frame(target)
+            return
+        run.step(target)
+        if run.done():
+            run.finish()  # no sinks, no persistent images (see _accumulation): no waiting
 
     def update(self) -> None:
         """After a frame: pick up a finished readback, start a due one (a rejected-sample
-        count now and then, a denoise when asked or due), pick up a denoised image."""
+        count now and then and at the job's end, a denoise when asked or due), pick up a
+        denoised image."""
         if not self.active:
             self._drop_reading()
             self._free_finished()
@@ -127,22 +168,32 @@ class PathTracingMonitor:
         now = self.current()
         self._collect_reading(now)
         if self._reading is None and now.samples:
-            check = (self._checked is None or not self._checked.same_as(now)
-                     or now.samples < self._checked.samples
-                     or now.samples - self._checked.samples >= self.check_every)
             auto = self._auto_due(now)
-            if self._asked or auto or check:
+            if self._asked or auto or self._check_due(now):
                 self._start(now, denoise=self._asked or auto)
         self._collect_denoised()
 
+    def _check_due(self, now: Accumulation) -> bool:
+        """A rejected-sample count: the first of this accumulation, ``check_every``
+        samples after the last, and of its last sample once its job is done."""
+        last = self._checked
+        if last is None or not last.same_as(now) or now.samples < last.samples:
+            return True
+        if self.complete and now.samples != last.samples:
+            return True
+        return now.samples - last.samples >= self.check_every
+
     def _auto_due(self, now: Accumulation) -> bool:
         """A multiple of ``auto_every`` samples has been passed since the last denoise of
-        this accumulation (on the first frame after it that has no readback in flight)."""
+        this accumulation, or its job has taken the last sample since (on the first frame
+        after either that has no readback in flight)."""
         n = self.auto_every
         if n <= 0 or now.samples < n:
             return False
         last = self._submitted
         if last is None or not last.same_as(now):
+            return True
+        if self.complete and now.samples != last.samples:
             return True
         return now.samples // n > last.samples // n
 
@@ -168,6 +219,7 @@ class PathTracingMonitor:
                 self._show(*result)
 
     def close(self) -> None:
+        self._cancel_run()
         self._drop_reading()
         if self._denoiser is not None:
             self._denoiser.close()  # the running job finishes; a queued one is dropped
@@ -176,6 +228,44 @@ class PathTracingMonitor:
         if self._texture is not None:
             self._texture.release()
             self._texture = None
+
+    # -- the accumulation's job -------------------------------------------------------------
+
+    def _accumulation(self) -> JobRun | None:
+        """The job of the accumulation the next frame adds to, decided once per epoch (a
+        camera move, a parameter change, a rebuild start a new one; the previous job is
+        cancelled): the samples still to take, None where the plan does not path trace
+        or still makes persistent images (a job would keep them unmade until its end;
+        the plain frame that makes them rebuilds, which starts a new accumulation)."""
+        ex = self.renderer.executor
+        epoch = ex.accumulation_epoch
+        if epoch == self._run_epoch:
+            return self.run
+        self._cancel_run()
+        self._run_epoch = epoch
+        if not self.active or any(r.store == "persistent" for r in ex.plan.resources):
+            return None
+        from himalaya.graph.executor.jobs import Job
+
+        target = self.target
+        # frames of this accumulation rendered before (by a script) count as its samples
+        left = target - int(ex.accumulated_frames) if target else None
+        if left is not None and left < 1:
+            return None
+        self.run = ex.start(Job(left, name="accumulation"))
+        return self.run
+
+    def _current_run(self) -> JobRun | None:
+        """``run`` when it is the current accumulation's (not one the view left since)."""
+        if self._run_epoch != self.renderer.executor.accumulation_epoch:
+            return None
+        return self.run
+
+    def _cancel_run(self) -> None:
+        if self.run is not None and not self.run.done():
+            self.run.cancel()  # a finished one has left its executor already
+        self.run = None
+        self._run_epoch = None
 
     # -- internals --------------------------------------------------------------------------
 
