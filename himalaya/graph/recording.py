@@ -33,7 +33,10 @@ class FrameUpdate:
         target = self.buffers.get(slot)
         if target is None:
             return
-        raw = np.frombuffer(data if isinstance(data, bytes) else data.tobytes(), np.uint8)
+        if isinstance(data, np.ndarray) and data.dtype == np.uint8 and data.ndim == 1:
+            raw = data  # the fast path: bytes made once, written every frame
+        else:
+            raw = np.frombuffer(data if isinstance(data, bytes) else data.tobytes(), np.uint8)
         if len(raw) > len(target):
             raise ValueError(f"host_uniform '{slot}' holds {len(target)} bytes, not {len(raw)}")
         target[: len(raw)] = raw

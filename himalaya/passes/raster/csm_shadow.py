@@ -31,6 +31,8 @@ from himalaya.passes.raster.common import (
 from himalaya.scene.cascades import fit_cascades
 from himalaya.scene.gpu.build import CULL_MODES
 
+_NO_CASCADES = np.frombuffer(no_cascades().tobytes(), np.uint8)
+
 
 @register_pass("csm_shadow")
 class CsmShadow(Pass):
@@ -98,14 +100,16 @@ class CsmShadow(Pass):
         assert isinstance(p, CsmShadow.Params)
         sun = frame.data["sun_direction"]
         if frame.camera is None or frame.scene is None or sun[3] == 0.0:
-            frame.write("cascades", no_cascades())
+            frame.write("cascades", _NO_CASCADES)
             return
-        w, h = frame.viewport
-        key = (id(frame.camera), tuple(sun), w, h, p)
-        if key != getattr(self, "_fitted", None):
-            # a static camera and sun keep last frame's cascades: refit only on a change
-            self._fitted = key
-            self._block = self._fit(frame, p)
+        # A static camera and sun keep last frame's cascades: refit only on a change. The
+        # camera and params are held, not their ids, which a new object could reuse.
+        fitted = (frame.camera, p, frame.viewport, sun.tobytes())
+        last = getattr(self, "_fitted", None)
+        if (last is None or fitted[0] is not last[0] or fitted[1] is not last[1]
+                or fitted[2:] != last[2:]):
+            self._fitted = fitted
+            self._block = np.frombuffer(self._fit(frame, p).tobytes(), np.uint8)
         frame.write("cascades", self._block)  # every frame: each frame slot has a copy
 
     def _fit(self, frame: FrameUpdate, p: CsmShadow.Params) -> np.ndarray:
