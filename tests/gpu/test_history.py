@@ -48,7 +48,12 @@ def test_a_camera_move_restarts_accumulation_but_keeps_history(vk_ctx):
         assert counts(ex) == (0, 0)
         # without a valid history the previous view is this one: nothing to reproject
         np.testing.assert_allclose(ex.frame_data["prev_view_proj"], b.view_proj.T, rtol=1e-6)
+        ex.render(3)  # a still camera: the fields are left as they are
+        ex.set_view(a)
         ex.render_frame()
+        np.testing.assert_allclose(ex.frame_data["prev_view_proj"], b.view_proj.T, rtol=1e-6)
+        ex.render_frame()
+        np.testing.assert_allclose(ex.frame_data["prev_view_proj"], a.view_proj.T, rtol=1e-6)
         ex.resize((16, 16))
         ex.render_frame()
         assert counts(ex) == (0, 0)

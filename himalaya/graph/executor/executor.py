@@ -114,7 +114,8 @@ class Executor:
             | vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT, "device")
         upload_buffer(ctx, self._default_buffer, np.zeros(256, np.uint8))
         self._passes: dict[str, Pass] = {}
-        self._host_buffers: dict[str, list[dict[str, Any]]] = {}
+        # (pass, its host_uniform slots' memory per frame slot) of passes with frame work
+        self._updaters: list[tuple[Pass, list[dict[str, Any]] | None]] = []
         self._params = ParamsBlocks(ctx)  # the uniform Params blocks of the plan's passes
         self._prepared: list[dict[str, PreparedPass]] = []
         self._phys: PhysicalResources | None = None
@@ -158,16 +159,16 @@ class Executor:
         fd["delta_time"] = now - float(fd["time"])
         fd["time"] = now
         fd["frame"] = self.total_frames
-        if self.camera is not None and self.camera is not self._written_camera:
+        moved = self.camera is not self._written_camera
+        if self.camera is not None and moved:
             write_camera(fd, self.camera)
-            self._written_camera = self.camera
-        self._history.write(fd, self.frame, self.total_frames, self._plan.viewport)
+        self._written_camera = self.camera
+        self._history.write(fd, self.frame, self.total_frames, self._plan.viewport,
+                            moved=moved)
         viewport = self._plan.viewport
-        update = FrameUpdate(fd, self.camera, self.scene, viewport)
-        for name, instance in self._passes.items():
-            host = self._host_buffers.get(name)
-            instance.frame_update(update if host is None else
-                                  FrameUpdate(fd, self.camera, self.scene, viewport, host[slot]))
+        for instance, host in self._updaters:
+            instance.frame_update(FrameUpdate(fd, self.camera, self.scene, viewport,
+                                              host[slot] if host else {}))
         self._bindings.claim(slot, self)
         self._ubo_views[slot][0] = fd
         sync = None
@@ -421,7 +422,10 @@ class Executor:
             for parity in range(FRAMES_IN_FLIGHT):
                 self._prepared[parity][planned.name] = self._prepare(planned, parity)
         self._passes = passes
-        self._host_buffers = host_buffers(ctx, plan, nodes, self._phys, FRAMES_IN_FLIGHT)
+        host = host_buffers(ctx, plan, nodes, self._phys, FRAMES_IN_FLIGHT)
+        # only the passes with per-frame host work are called every frame
+        self._updaters = [(p, host.get(name)) for name, p in passes.items()
+                          if type(p).frame_update is not Pass.frame_update]
         self._order = {p.name: p.order for p in plan.passes}  # timestamp query slots
         self._batches = {}
         for parity in range(FRAMES_IN_FLIGHT):

@@ -23,12 +23,18 @@ class History:
         self.epoch = 0
         self.jitter = False  # the plan's settings ask for sub-pixel jitter
         self._last_view_proj: np.ndarray | None = None
+        # prev_view_proj already equals view_proj (a camera still for two frames): the
+        # fields need no writing until the camera moves or history is lost
+        self._settled = False
+        self._jitter_written = True  # the jitter field may hold an offset
 
     def restart(self, jitter: bool) -> None:
         """A new build: frame 0, no valid history, a new accumulation."""
         self.valid_base = self.accumulation_base = 0
         self.jitter = jitter
         self._last_view_proj = None
+        self._settled = False
+        self._jitter_written = True
         self.epoch = next(_EPOCHS)
 
     def valid_frames(self, frame: int) -> int:
@@ -43,20 +49,28 @@ class History:
 
     def invalidate(self, frame: int) -> None:
         self.valid_base = frame
+        self._settled = False
         self.reset_accumulation(frame)
 
     def write(self, fd: np.ndarray, frame: int, total_frames: int,
-              viewport: tuple[int, int]) -> None:
-        """The GlobalUBO's history fields for frame ``frame`` (its view_proj written)."""
+              viewport: tuple[int, int], *, moved: bool = True) -> None:
+        """The GlobalUBO's history fields for frame ``frame`` (its view_proj written);
+        ``moved``: the camera changed since the last frame (False lets a still camera's
+        frames skip what they would write the same)."""
         fd["accumulated_frames"] = self.accumulated_frames(frame)
-        fd["history_valid_frames"] = self.valid_frames(frame)
-        # where last frame's camera saw each point: what temporal passes reproject with
-        valid = self._last_view_proj is not None and self.valid_frames(frame) > 0
-        fd["prev_view_proj"] = self._last_view_proj if valid else fd["view_proj"]
-        self._last_view_proj = fd["view_proj"].copy()
+        valid_frames = self.valid_frames(frame)
+        fd["history_valid_frames"] = valid_frames
+        if moved or not self._settled or valid_frames == 0:
+            # where last frame's camera saw each point: what temporal passes reproject by
+            valid = self._last_view_proj is not None and valid_frames > 0
+            fd["prev_view_proj"] = self._last_view_proj if valid else fd["view_proj"]
+            self._last_view_proj = fd["view_proj"].copy()
+            self._settled = not moved and valid
         if self.jitter:
             x, y = jitter_offset(total_frames)
             w, h = viewport
             fd["jitter"] = (x, y, 2.0 * x / w, 2.0 * y / h)
-        else:
+            self._jitter_written = True
+        elif self._jitter_written:
             fd["jitter"] = (0.0, 0.0, 0.0, 0.0)
+            self._jitter_written = False
