@@ -1,19 +1,21 @@
 """A ``VkPipelineCache`` persisted in ``$XDG_CACHE_HOME/himalaya/pipeline_cache.bin``.
 
-The file is only fed to the driver when its header (VkPipelineCacheHeaderVersionOne)
-names this device: vendor, device id and pipeline-cache UUID.
+The file is written and verified by ``cache_files`` (a header seal: only the driver reads
+the data, through us), since drivers trust the blob they are given and a damaged one can
+crash them rather than be refused. The data is then only fed to the driver when its own
+header (VkPipelineCacheHeaderVersionOne) names this device: vendor, device id and
+pipeline-cache UUID.
 """
 
 from __future__ import annotations
 
 import logging
-import os
 import struct
-import tempfile
 from pathlib import Path
 from typing import Any
 
 from himalaya.rhi import vk
+from himalaya.rhi.cache_files import cache_root, read_verified, write_atomic
 from himalaya.rhi.caps import Caps
 
 log = logging.getLogger("himalaya.vulkan")
@@ -22,8 +24,7 @@ _HEADER = struct.Struct("<IIII16s")
 
 
 def default_path() -> Path:
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "himalaya" / "pipeline_cache.bin"
+    return cache_root("pipeline_cache.bin")
 
 
 def header_matches(data: bytes, caps: Caps) -> bool:
@@ -44,16 +45,11 @@ class PersistentPipelineCache:
         self.device = device
         self.path = path or default_path()
         initial = b""
-        try:
-            data = self.path.read_bytes()
-            if header_matches(data, caps):
-                initial = data
-            else:
-                log.info(
-                    "ignoring pipeline cache %s: written for another device or driver", self.path
-                )
-        except OSError:
-            pass
+        data = read_verified(self.path)
+        if data is not None and header_matches(data, caps):
+            initial = data
+        elif data is not None:
+            log.info("ignoring pipeline cache %s: written for another device or driver", self.path)
         keep = vk.ffi.from_buffer(initial) if initial else vk.ffi.NULL
         info = vk.ffi.new("VkPipelineCacheCreateInfo*")
         info.sType = vk.VK_STRUCTURE_TYPE_PIPELINE_CACHE_CREATE_INFO
@@ -80,12 +76,7 @@ class PersistentPipelineCache:
 
     def save(self) -> None:
         try:
-            data = self.data()
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(dir=self.path.parent, prefix=".pipeline_cache-")
-            with os.fdopen(fd, "wb") as f:
-                f.write(data)
-            os.replace(tmp, self.path)
+            write_atomic(self.path, self.data())
         except OSError as exc:
             log.warning("pipeline cache not saved to %s (%s)", self.path, exc)
 

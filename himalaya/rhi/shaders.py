@@ -2,9 +2,13 @@
 
 Cache entries live under ``$XDG_CACHE_HOME/himalaya/shaders``. An entry is keyed by
 the source file's path and contents, the defines, the stage and the glslc version;
-beside the SPIR-V it records every included file with its content hash (from glslc's
+with the SPIR-V it records every included file with its content hash (from glslc's
 depfile), and a cache hit re-hashes those files, so editing an include invalidates
 every shader that uses it. Pure Python plus a subprocess: no Vulkan needed.
+
+An entry is one file, ``<key>.shader``, written and verified by ``cache_files``: the
+record and the SPIR-V travel together so no reader can pair one write's record with
+another's SPIR-V. Nothing outside himalaya reads it, so the seal is a header.
 """
 
 from __future__ import annotations
@@ -15,12 +19,15 @@ import logging
 import os
 import re
 import shutil
+import struct
 import subprocess
 import tempfile
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
+
+from himalaya.rhi.cache_files import cache_root, read_verified, write_atomic
 
 log = logging.getLogger("himalaya.shaders")
 
@@ -47,6 +54,10 @@ _FILE_ERROR = re.compile(r"^(?P<file>.+?): (?P<kind>error): (?P<message>.*)$")
 
 ReloadListener = Callable[[set[Path]], None]
 
+ENTRY_SUFFIX = ".shader"
+# an entry's payload: the record's length, the JSON record of dependencies, the SPIR-V
+_RECORD_SIZE = struct.Struct("<I")
+
 
 def default_shader_root() -> Path:
     env = os.environ.get("HIMALAYA_SHADER_DIR")
@@ -54,8 +65,7 @@ def default_shader_root() -> Path:
 
 
 def default_cache_dir() -> Path:
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "himalaya" / "shaders"
+    return cache_root("shaders")
 
 
 @cache
@@ -235,38 +245,29 @@ class ShaderCompiler:
         except OSError:
             return False
 
+    def entry_path(self, key: str) -> Path:
+        return self.cache_dir / f"{key}{ENTRY_SUFFIX}"
+
     def _load_disk(self, key: str) -> tuple[bytes | None, list[Path] | None]:
-        spv_path = self.cache_dir / f"{key}.spv"
-        deps_path = self.cache_dir / f"{key}.deps.json"
+        payload = read_verified(self.entry_path(key))
+        if payload is None:
+            return None, None
         try:
-            recorded = json.loads(deps_path.read_text())
+            (size,) = _RECORD_SIZE.unpack_from(payload)
+            end = _RECORD_SIZE.size + size
+            recorded = json.loads(payload[_RECORD_SIZE.size : end])
             deps = [Path(p) for p in recorded["deps"]]
             for p in deps:
                 if _sha256_file(p) != recorded["deps"][str(p)]:
-                    return None, None
-            spirv = spv_path.read_bytes()
-        except (OSError, ValueError, KeyError):
+                    return None, None  # an include changed: stale, not corrupt
+        except (OSError, ValueError, KeyError, TypeError, struct.error):
             return None, None
-        if hashlib.sha256(spirv).hexdigest() != recorded.get("spirv"):
-            return None, None
-        return spirv, deps
+        return payload[end:], deps
 
     def _store_disk(self, key: str, spirv: bytes, deps: list[Path]) -> None:
         try:
-            self.cache_dir.mkdir(parents=True, exist_ok=True)
-            record = {
-                "deps": {str(p): _sha256_file(p) for p in deps},
-                "spirv": hashlib.sha256(spirv).hexdigest(),
-            }
-            # write-then-rename so concurrent test workers never read half a file
-            for name, data in (
-                (f"{key}.spv", spirv),
-                (f"{key}.deps.json", json.dumps(record).encode()),
-            ):
-                fd, tmp = tempfile.mkstemp(dir=self.cache_dir, prefix=".tmp-")
-                with os.fdopen(fd, "wb") as f:
-                    f.write(data)
-                os.replace(tmp, self.cache_dir / name)
+            record = json.dumps({"deps": {str(p): _sha256_file(p) for p in deps}}).encode()
+            write_atomic(self.entry_path(key), _RECORD_SIZE.pack(len(record)) + record + spirv)
         except OSError as exc:
             log.warning("shader cache not written (%s)", exc)
 

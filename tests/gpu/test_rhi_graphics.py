@@ -8,6 +8,7 @@ import pytest
 
 from himalaya.rhi import vk
 from himalaya.rhi.barriers import BarrierBatch, ImageBarrier
+from himalaya.rhi.cache_files import read_verified, write_atomic
 from himalaya.rhi.commands import readback_image, upload_buffer
 from himalaya.rhi.context import Context
 from himalaya.rhi.desc import ImageDesc
@@ -185,16 +186,16 @@ def test_pipeline_cache_is_persisted(vk_ctx: Context, tmp_path) -> None:
     disk = vk_ctx.pipelines.disk
     assert disk.path.parent.name == "himalaya" and disk.path.name == "pipeline_cache.bin"
     disk.save()
-    data = disk.path.read_bytes()
-    assert header_matches(data, vk_ctx.caps)
+    data = read_verified(disk.path)
+    assert data is not None and header_matches(data, vk_ctx.caps)
     copy = tmp_path / "pipeline_cache.bin"
-    copy.write_bytes(data)
+    write_atomic(copy, data)
     reloaded = PersistentPipelineCache(vk_ctx.device, vk_ctx.caps, copy)
     assert reloaded.loaded_bytes == len(data)
     reloaded.destroy()
     # a header written by another device is ignored, not handed to the driver
-    copy.write_bytes(b"\x20\0\0\0\x01\0\0\0" + bytes(24) + data[32:])
-    assert not header_matches(copy.read_bytes(), vk_ctx.caps)
+    write_atomic(copy, b"\x20\0\0\0\x01\0\0\0" + bytes(24) + data[32:])
+    assert not header_matches(read_verified(copy) or b"", vk_ctx.caps)
     other = PersistentPipelineCache(vk_ctx.device, vk_ctx.caps, copy)
     assert other.loaded_bytes == 0
     other.destroy()

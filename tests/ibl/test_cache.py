@@ -3,6 +3,7 @@ must not bake, a corrupt entry must be rebaked)."""
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 
 import numpy as np
@@ -68,24 +69,26 @@ def test_store_then_load_is_bit_exact(tmp_path: Path) -> None:
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no leftovers
 
 
-@pytest.mark.parametrize("damage", ["flip_byte", "truncate", "delete_file", "bad_manifest"])
-def test_corrupt_entries_are_misses_and_removed(tmp_path: Path, damage: str) -> None:
+@pytest.mark.parametrize("damage", ["flip_byte", "truncate", "garbage", "empty"])
+def test_corrupt_entries_are_misses_and_removed(
+    tmp_path: Path, damage: str, caplog: pytest.LogCaptureFixture
+) -> None:
     params = BakeParams(**PARAMS)
     store = IBLCache(tmp_path)
-    folder = store.store("c" * 64, params, _fake_images(params))
-    victim = folder / "prefiltered_mip1.npy"
+    path = store.store("c" * 64, params, _fake_images(params))
+    raw = path.read_bytes()
     if damage == "flip_byte":
-        raw = bytearray(victim.read_bytes())
-        raw[-3] ^= 0xFF
-        victim.write_bytes(bytes(raw))
+        path.write_bytes(raw[:-300] + bytes([raw[-300] ^ 0xFF]) + raw[-299:])
     elif damage == "truncate":
-        victim.write_bytes(victim.read_bytes()[:40])
-    elif damage == "delete_file":
-        victim.unlink()
+        path.write_bytes(raw[: len(raw) // 2])
+    elif damage == "garbage":
+        path.write_bytes(b"\x93NUMPY garbage")
     else:
-        (folder / "manifest.json").write_text("{not json")
-    assert store.load("c" * 64, params) is None
-    assert not folder.exists()
+        path.write_bytes(b"")
+    with caplog.at_level(logging.WARNING):
+        assert store.load("c" * 64, params) is None
+    assert path.name in caplog.text
+    assert not path.exists()
 
 
 def test_entry_of_other_parameters_is_not_used(tmp_path: Path) -> None:
@@ -114,8 +117,8 @@ def test_warm_load_uploads_without_baking(
     first = baker.bake_cached(equirect, tmp_path, **PARAMS)
     try:
         assert not first.from_cache
-        entries = [p for p in tmp_path.iterdir() if p.is_dir()]
-        assert len(entries) == 1 and (entries[0] / "manifest.json").is_file()
+        entries = list(tmp_path.iterdir())
+        assert len(entries) == 1 and entries[0].suffix == ".ibl"
         baked = _all_texels(vk_ctx, first)
     finally:
         first.destroy(vk_ctx)
@@ -149,8 +152,8 @@ def test_corrupt_entry_is_rebaked(
     monkeypatch.setattr(baker, "bake", counting_bake)
     equirect = _equirect(1)
     baker.bake_cached(equirect, tmp_path, **PARAMS).destroy(vk_ctx)
-    (entry,) = [p for p in tmp_path.iterdir() if p.is_dir()]
-    (entry / "environment_mip0.npy").write_bytes(b"\x93NUMPY garbage")
+    (entry,) = tmp_path.iterdir()
+    entry.write_bytes(entry.read_bytes()[:-1])
     rebaked = baker.bake_cached(equirect, tmp_path, **PARAMS)
     rebaked.destroy(vk_ctx)
     assert not rebaked.from_cache and len(bakes) == 2
@@ -167,4 +170,4 @@ def test_default_cache_dir_follows_xdg(
     ibl = IBLBaker(vk_ctx).bake_cached(_equirect(2), **PARAMS)
     ibl.destroy(vk_ctx)
     entries = list((tmp_path / "himalaya" / "ibl").iterdir())
-    assert len(entries) == 1 and len(entries[0].name) == 64
+    assert len(entries) == 1 and len(entries[0].stem) == 64 and entries[0].suffix == ".ibl"

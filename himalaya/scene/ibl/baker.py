@@ -129,8 +129,9 @@ class IBLBaker:
     ) -> IBL:
         """``bake`` through a disk cache keyed by the map's content, the parameters and
         the bake shaders' sources: ``cache_dir`` (default
-        ``$XDG_CACHE_HOME/himalaya/ibl``) holds one folder per key. A hit uploads the
-        stored images without baking; a missing or corrupt entry is baked and rewritten."""
+        ``$XDG_CACHE_HOME/himalaya/ibl``) holds one file per key, written atomically and
+        checked by hash on read. A hit uploads the stored images without baking; a
+        missing or corrupt entry is baked and rewritten."""
         bake_params = BakeParams(**params)
         rgba = sanitize_equirect(equirect)
         store = cache.IBLCache(cache_dir)

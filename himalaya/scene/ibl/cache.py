@@ -1,10 +1,13 @@
-"""The disk cache of baked IBLs: one folder per content hash, float16 .npy per mip.
+"""The disk cache of baked IBLs: one file per content hash, ``<root>/<key>.ibl``.
 
-Layout of ``<root>/<key>/``: ``manifest.json`` (format version, bake parameters, and for
-every file its image, mip, shape and SHA-256) and ``<image>_mip<m>.npy`` holding a
-(layers, h, w, channels) float16 array, the GPU's texels bit for bit. An entry is
-written to a temporary folder and renamed into place, so a reader never sees half of
-one; one that fails any check on load is deleted and reported as a miss.
+The file is written and verified by ``himalaya.rhi.cache_files`` (a header seal: nothing
+but this module reads it). Its payload is an uncompressed ``.npz``: a ``manifest`` member
+(format version and bake parameters, JSON as uint8) and ``<image>_mip<m>`` members, each
+a (layers, h, w, channels) float16 array, the GPU's texels bit for bit. One file rather
+than a folder of them, because a file can be replaced atomically while a folder cannot:
+a second process baking the same map, or a reader in the middle of loading, sees an old
+whole entry or a new whole one. An entry that fails its seal is removed and reported as
+a miss, so the caller rebakes and rewrites it.
 """
 
 from __future__ import annotations
@@ -13,27 +16,26 @@ import hashlib
 import io
 import json
 import logging
-import os
-import shutil
-import tempfile
+import zipfile
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
+from himalaya.rhi.cache_files import cache_root, read_verified, write_atomic
 from himalaya.scene.ibl.images import IMAGE_NAMES, image_descs
 from himalaya.scene.ibl.params import BakeParams
 
 log = logging.getLogger("himalaya.ibl")
 
-FORMAT_VERSION = 1
-_MANIFEST = "manifest.json"
+FORMAT_VERSION = 2
+ENTRY_SUFFIX = ".ibl"
+_MANIFEST = "manifest"
 _CHANNELS = {"rgba16f": 4, "rg16f": 2}
 
 
 def default_cache_dir() -> Path:
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "himalaya" / "ibl"
+    return cache_root("ibl")
 
 
 def cache_key(rgba: np.ndarray, params: BakeParams, shader_sources: Sequence[bytes]) -> str:
@@ -63,85 +65,71 @@ class CorruptEntryError(Exception):
     pass
 
 
+def _member(name: str, mip: int) -> str:
+    return f"{name}_mip{mip}"
+
+
 class IBLCache:
     def __init__(self, root: str | Path | None = None) -> None:
         self.root = Path(root) if root is not None else default_cache_dir()
 
     def entry(self, key: str) -> Path:
-        return self.root / key
+        return self.root / f"{key}{ENTRY_SUFFIX}"
 
     def load(self, key: str, params: BakeParams) -> dict[str, list[np.ndarray]] | None:
-        """The stored images, or None on a miss; a corrupt entry is deleted (a miss)."""
-        folder = self.entry(key)
-        if not folder.is_dir():
+        """The stored images, or None on a miss (a missing, damaged or foreign entry)."""
+        path = self.entry(key)
+        payload = read_verified(path)
+        if payload is None:
             return None
         try:
-            images = self._read(folder, params)
-        except (CorruptEntryError, OSError, ValueError, KeyError, TypeError) as exc:
-            log.warning("IBL cache: entry %s is unusable (%s); it will be rebaked", folder, exc)
-            shutil.rmtree(folder, ignore_errors=True)
+            images = _decode(payload, params)
+        except (CorruptEntryError, ValueError, KeyError, TypeError, EOFError, OSError,
+                zipfile.BadZipFile) as exc:
+            # sealed and whole, so written by another format or bake under this key: the
+            # rebake overwrites it
+            log.warning("IBL cache: entry %s is unusable (%s); it will be rebaked", path, exc)
             return None
-        log.info("IBL cache: hit %s", folder)
-        return images
-
-    def _read(self, folder: Path, params: BakeParams) -> dict[str, list[np.ndarray]]:
-        manifest = json.loads((folder / _MANIFEST).read_text())
-        if manifest.get("version") != FORMAT_VERSION or manifest.get("params") != params.as_dict():
-            raise CorruptEntryError("manifest does not match this bake")
-        files = manifest.get("files")
-        expected = expected_shapes(params)
-        if not isinstance(files, dict) or set(files) != set(IMAGE_NAMES):
-            raise CorruptEntryError("manifest lists the wrong images")
-        images: dict[str, list[np.ndarray]] = {}
-        for name in IMAGE_NAMES:
-            entries = files[name]
-            if len(entries) != len(expected[name]):
-                raise CorruptEntryError(f"{name}: wrong number of mips")
-            mips = []
-            for entry, shape in zip(entries, expected[name], strict=True):
-                raw = (folder / Path(entry["file"]).name).read_bytes()
-                if hashlib.sha256(raw).hexdigest() != entry["sha256"]:
-                    raise CorruptEntryError(f"{entry['file']}: checksum mismatch")
-                array = np.load(io.BytesIO(raw), allow_pickle=False)
-                if array.dtype != np.float16 or array.shape != shape:
-                    raise CorruptEntryError(f"{entry['file']}: {array.dtype} {array.shape}")
-                mips.append(array)
-            images[name] = mips
+        log.info("IBL cache: hit %s", path)
         return images
 
     def store(
         self, key: str, params: BakeParams, images: dict[str, list[np.ndarray]]
     ) -> Path:
-        """Write an entry atomically (temporary folder, then rename); returns its folder."""
-        self.root.mkdir(parents=True, exist_ok=True)
-        folder = self.entry(key)
-        staging = Path(tempfile.mkdtemp(prefix=f".{key[:16]}.", dir=self.root))
-        try:
-            files: dict[str, list[dict[str, object]]] = {}
-            for name in IMAGE_NAMES:
-                files[name] = []
-                for mip, array in enumerate(images[name]):
-                    buffer = io.BytesIO()
-                    np.save(buffer, np.ascontiguousarray(array, np.float16), allow_pickle=False)
-                    raw = buffer.getvalue()
-                    filename = f"{name}_mip{mip}.npy"
-                    (staging / filename).write_bytes(raw)
-                    files[name].append({
-                        "file": filename,
-                        "mip": mip,
-                        "shape": list(array.shape),
-                        "sha256": hashlib.sha256(raw).hexdigest(),
-                    })
-            manifest = {"version": FORMAT_VERSION, "params": params.as_dict(), "files": files}
-            (staging / _MANIFEST).write_text(json.dumps(manifest, indent=1))
-            if folder.exists():
-                shutil.rmtree(folder)
-            try:
-                staging.rename(folder)
-            except OSError:
-                if not folder.is_dir():  # not a concurrent writer of the same entry
-                    raise
-        finally:
-            if staging.exists():
-                shutil.rmtree(staging, ignore_errors=True)
-        return folder
+        """Write an entry atomically; returns its file. Raises ``OSError`` when the cache
+        folder cannot be written."""
+        path = self.entry(key)
+        write_atomic(path, _encode(params, images))
+        return path
+
+
+def _encode(params: BakeParams, images: dict[str, list[np.ndarray]]) -> bytes:
+    manifest = json.dumps({"version": FORMAT_VERSION, "params": params.as_dict()})
+    arrays = {_MANIFEST: np.frombuffer(manifest.encode(), np.uint8)}
+    for name in IMAGE_NAMES:
+        for mip, array in enumerate(images[name]):
+            arrays[_member(name, mip)] = np.ascontiguousarray(array, np.float16)
+    buffer = io.BytesIO()
+    np.savez(buffer, **arrays)
+    return buffer.getvalue()
+
+
+def _decode(payload: bytes, params: BakeParams) -> dict[str, list[np.ndarray]]:
+    expected = expected_shapes(params)
+    with np.load(io.BytesIO(payload), allow_pickle=False) as npz:
+        manifest = json.loads(npz[_MANIFEST].tobytes())
+        if manifest.get("version") != FORMAT_VERSION or manifest.get("params") != params.as_dict():
+            raise CorruptEntryError("manifest does not match this bake")
+        members = {_member(n, m) for n, shapes in expected.items() for m in range(len(shapes))}
+        if set(npz.files) != members | {_MANIFEST}:
+            raise CorruptEntryError("the entry holds the wrong images")
+        images: dict[str, list[np.ndarray]] = {}
+        for name in IMAGE_NAMES:
+            mips = []
+            for mip, shape in enumerate(expected[name]):
+                array = npz[_member(name, mip)]
+                if array.dtype != np.float16 or array.shape != shape:
+                    raise CorruptEntryError(f"{_member(name, mip)}: {array.dtype} {array.shape}")
+                mips.append(array)
+            images[name] = mips
+    return images

@@ -2,9 +2,14 @@
 
 A texture's cache entry is one KTX2 file named by a hash of the image's content hash,
 its usage, its colour encoding, whether it is compressed and ``CACHE_VERSION``; bump the
-version whenever the output of the pipeline changes. Files are written atomically (a
-temporary file renamed into place), carry their key and a checksum of their level data,
-and a file that fails to read or verify is rebuilt instead of trusted.
+version whenever the output of the pipeline changes. Files are written and verified by
+``himalaya.rhi.cache_files`` and carry their key; a file that fails to read or verify is
+rebuilt instead of trusted.
+
+The seal is embedded, a KTX2 key/value entry (``himalaya.seal``) holding the file's
+length and blake2b digest, rather than a header: the entries stay plain KTX2 files that
+a user can open in any KTX2 viewer, and one file per entry keeps the write atomic (a
+sidecar would be a second file that a reader could pair with another write's texture).
 """
 
 from __future__ import annotations
@@ -12,9 +17,7 @@ from __future__ import annotations
 import hashlib
 import logging
 import multiprocessing
-import os
 import sys
-import tempfile
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -23,6 +26,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from himalaya.rhi.cache_files import SEAL_PLACEHOLDER, cache_root, read_verified, write_atomic
 from himalaya.scene.scene_data import ImageData
 from himalaya.scene.textures.compress import TextureUsage, compress_level, texture_format
 from himalaya.scene.textures.ktx2 import Ktx2Error, Ktx2Image, decode_ktx2, encode_ktx2
@@ -30,9 +34,10 @@ from himalaya.scene.textures.mips import generate_mips
 
 log = logging.getLogger("himalaya.textures")
 
-CACHE_VERSION = 1
+# 2: the level checksum became a seal over the whole file (old entries are not read)
+CACHE_VERSION = 2
 _KEY = "himalaya.key"
-_CHECKSUM = "himalaya.blake2b"
+_SEAL = "himalaya.seal"
 _WRITER = b"himalaya texture cache\0"
 
 
@@ -53,8 +58,7 @@ TextureRequest = tuple[ImageData, TextureUsage, bool]  # image, usage, srgb
 
 
 def default_cache_dir() -> Path:
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "himalaya" / "textures"
+    return cache_root("textures")
 
 
 def _content_hash(image: ImageData) -> str:
@@ -71,13 +75,6 @@ def cache_key(image: ImageData, usage: TextureUsage, srgb: bool, compress: bool)
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def _checksum(levels: Sequence[bytes]) -> str:
-    h = hashlib.blake2b(digest_size=16)
-    for level in levels:
-        h.update(level)
-    return h.hexdigest()
-
-
 def build_levels(
     pixels: np.ndarray, usage: TextureUsage, srgb: bool, compress: bool
 ) -> tuple[str, list[bytes]]:
@@ -88,20 +85,15 @@ def build_levels(
 
 
 def _read_entry(path: Path, key: str) -> PreparedTexture | None:
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError:
-        return None
-    except OSError as exc:
-        log.warning("texture cache: cannot read %s (%s); rebuilding", path, exc)
+    data = read_verified(path, how="embedded")
+    if data is None:
         return None
     try:
         image = decode_ktx2(data)
         if image.metadata.get(_KEY) != key.encode() + b"\0":
             raise Ktx2Error("key mismatch")
-        if image.metadata.get(_CHECKSUM) != _checksum(image.levels).encode() + b"\0":
-            raise Ktx2Error("level data checksum mismatch")
     except Ktx2Error as exc:
+        # sealed and whole, yet not this entry (copied under another name): rebuild over it
         log.warning("texture cache: %s is corrupt (%s); rebuilding", path, exc)
         return None
     return PreparedTexture(image.format, image.width, image.height, image.levels, True)
@@ -117,20 +109,11 @@ def _write_entry(path: Path, key: str, prepared: PreparedTexture) -> None:
             {
                 "KTXwriter": _WRITER,
                 _KEY: key.encode() + b"\0",
-                _CHECKSUM: _checksum(prepared.levels).encode() + b"\0",
+                _SEAL: SEAL_PLACEHOLDER + b"\0",
             },
         )
     )
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(blob)
-        # readers see the old file or the whole new one, never half of it
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_atomic(path, blob, how="embedded")
 
 
 def _build_and_store(
