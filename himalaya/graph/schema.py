@@ -16,6 +16,7 @@ from pydantic import (
     field_validator,
     model_validator,
 )
+from pydantic_core import PydanticCustomError
 
 from himalaya.graph.errors import GraphError, GraphErrors
 from himalaya.graph.subresources import Selection, parse_wiring
@@ -26,8 +27,12 @@ HISTORY_SUFFIX = ".history"
 MAX_IMAGE_SIZE = 16384  # texels on a side: what Vulkan devices are required to reach
 MAX_PASSES = 1024  # far beyond any frame; a bound on what a hostile file can make us do
 # pydantic appends the union member it tried to an error's location
-_UNION_TAGS = frozenset({"str", "float", "int", "bool", "tuple[int,int]", "RelativeSize",
-                         "literal['full']"})
+_UNION_TAGS = frozenset({"str", "float", "int", "bool", "RelativeSize"})
+
+
+def _is_union_tag(part: object) -> bool:
+    return isinstance(part, str) and (
+        part in _UNION_TAGS or re.match(r"^(tuple|literal|list|dict)\[", part) is not None)
 
 
 class _Strict(BaseModel):
@@ -67,6 +72,17 @@ class ResourceSpec(_Strict):
     def _mips(cls, v: object) -> object:
         if isinstance(v, int) and v < 1:
             raise ValueError("mips must be at least 1 (or 'full')")
+        return v
+
+    @field_validator("size", "layers", "cube", mode="before")
+    @classmethod
+    def _no_bools(cls, v: object, info: Any) -> object:
+        # YAML's true would pass as scale 1 or 1 layer; for cube, a 1 would pass as true
+        name = info.field_name
+        if name == "cube" and v is not None and not isinstance(v, bool):
+            raise ValueError(f"cube must be true or false, not {v!r}")
+        if name != "cube" and isinstance(v, bool):
+            raise ValueError(f"{name} cannot be {str(v).lower()}")
         return v
 
     @field_validator("size")
@@ -111,7 +127,9 @@ class KnownSettings(BaseModel):
     """The settings Himalaya's passes and executor read, checked where the file (or
     --set settings.NAME) gives them; any other setting is free for when: expressions."""
 
-    model_config = ConfigDict(extra="allow")
+    # strict: the compiler and the passes read the values as given, not as validated, so
+    # a lax "no" for aliasing would pass here and then be a true string there
+    model_config = ConfigDict(extra="allow", strict=True)
 
     msaa: Literal[1, 2, 4, 8] = 1
     shadow_cascades: int = Field(4, ge=1, le=4)
@@ -119,6 +137,14 @@ class KnownSettings(BaseModel):
     jitter: bool = False
     async_compute: bool = True
     scene_draws: int = Field(1, ge=0)
+
+    @field_validator("msaa", mode="before")
+    @classmethod
+    def _msaa(cls, v: object) -> object:
+        # a Literal compares by equality, strict or not: true and 4.0 would pass
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise PydanticCustomError("literal_error", "Input should be 1, 2, 4 or 8")
+        return v
 
 
 class PersistentSpec(_Strict):
@@ -133,7 +159,8 @@ class PersistentSpec(_Strict):
 class PipelineSpec(_Strict):
     pipeline: str
     description: str = ""
-    settings: dict[str, bool | int | float | str] = Field(default_factory=dict)
+    settings: dict[str, bool | int | float | str] = Field(
+        default_factory=dict, description="a boolean, a number or a string")
     resources: dict[str, ResourceSpec] = Field(default_factory=dict)
     persistent: dict[str, PersistentSpec] = Field(default_factory=dict)
     imports: list[str] = Field(default_factory=list, description=(
@@ -150,7 +177,10 @@ class PipelineSpec(_Strict):
             raise ValueError(f"{len(v)} passes: a pipeline has at most {MAX_PASSES}")
         for name in v:
             if not NAME.match(name):
-                raise ValueError(f"'{name}' is not a valid pass name (letters, digits, _)")
+                # the loader points the error at this key's line (see _from_source)
+                raise PydanticCustomError(
+                    "pass_name", "'{name}' is not a valid pass name (letters, digits, _)",
+                    {"name": name})
         return v
 
 
@@ -177,18 +207,63 @@ def _from_source(source: YamlSource) -> PipelineDoc:
         spec = PipelineSpec.model_validate(source.data)
     except ValidationError as exc:
         errors = []
+        # a value no member of a union took: one line for the field instead of one per
+        # member tried, from the member whose shape it has (a mapping for {of:, scale:})
+        # if one got past the top level, else saying what the field accepts
+        unions: dict[tuple[str | int, ...], list[tuple[tuple[str | int, ...], Any]]] = {}
         for err in exc.errors():
             loc = tuple(p for p in err["loc"] if not str(p).startswith("function-"))
-            loc = tuple(p for p in loc if p not in _UNION_TAGS)
+            tag = next((i for i, p in enumerate(loc) if _is_union_tag(p)), None)
+            if tag is not None:
+                inner = (*loc[:tag], *(p for p in loc[tag + 1:] if not _is_union_tag(p)))
+                unions.setdefault(loc[:tag], []).append((inner, err))
+                continue
             msg = err["msg"].removeprefix("Value error, ")
             if err["type"] == "extra_forbidden":
                 msg = f"unknown field '{loc[-1]}'"
             elif err["type"] == "missing":
                 msg = f"missing required field '{loc[-1]}'"
+            elif err["type"] == "pass_name":
+                loc = ("passes", str((err.get("ctx") or {}).get("name", "")))
             errors.append(source.error(loc, msg))
+        for field, tried in unions.items():
+            deep = [(inner, err) for inner, err in tried if len(inner) > len(field)]
+            if deep:
+                inner, err = deep[0]
+                errors.append(source.error(inner, err["msg"].removeprefix("Value error, ")))
+            else:
+                errors.append(source.error(field, _union_message(field, tried[0][1])))
         raise GraphErrors(errors) from None
     digest = hashlib.blake2b(source.text.encode(), digest_size=16).hexdigest()
     return PipelineDoc(spec, source, digest)
+
+
+def _union_message(field: tuple[str | int, ...], err: Any) -> str:
+    description = _field_description(PipelineSpec, field)
+    value = err.get("input")
+    shown = repr(value) if len(repr(value)) <= 60 else repr(value)[:57] + "..."
+    accepted = f": expected {description}" if description else ""
+    return f"{shown} is not an accepted value{accepted}"
+
+
+def _field_description(model: type[BaseModel], loc: tuple[str | int, ...]) -> str:
+    """The description of the model field at ``loc`` (through dict and list values)."""
+    from typing import get_args, get_origin
+
+    annotation: Any = model
+    description = ""  # a dict's or list's: what its values are
+    for part in loc:
+        if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+            info = annotation.model_fields.get(str(part))
+            if info is None:
+                return ""
+            description = info.description or ""
+            annotation = info.annotation
+        elif get_origin(annotation) in (dict, list):
+            annotation = get_args(annotation)[-1]
+        else:
+            return ""
+    return description
 
 
 def load_pipeline(path: str | Path) -> PipelineDoc:
