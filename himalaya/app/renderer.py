@@ -329,7 +329,9 @@ class Renderer:
         self.ibl = IBLBaker(self.ctx).bake_cached(
             equirect, cube_size=cube, irradiance_size=max(8, cube // 8),
             specular_mips=min(6, int(math.log2(cube)) + 1))
-        self._env_mean = float(np.mean(equirect))
+        # clamped as the bake clamps (fp16's largest), in float64: a legal RGBE maximum
+        # everywhere would overflow a float32 mean to infinity
+        self._env_mean = float(np.mean(np.minimum(equirect, 65504.0), dtype=np.float64))
 
     def _write_static_frame_data(self) -> None:
         write_scene_lighting(self.executor.frame_data, self.scene.lights, self.sun, self.ibl,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import stat
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -160,14 +161,23 @@ def load_yaml(text: str, file: str) -> YamlSource:
 def load_yaml_file(path: str | Path) -> YamlSource:
     path = Path(path)
     try:
-        if path.stat().st_size > MAX_FILE_BYTES:
+        info = path.stat()
+        # a device or a FIFO (/dev/zero, a pipe) has no size and would be read for ever
+        if not stat.S_ISREG(info.st_mode) and not stat.S_ISDIR(info.st_mode):
+            raise GraphError("not a regular file: not a pipeline file", file=str(path))
+        data = b""
+        if info.st_size <= MAX_FILE_BYTES:
+            with path.open("rb") as f:
+                data = f.read(MAX_FILE_BYTES + 1)  # a file that grew since stat() stops here
+        if max(info.st_size, len(data)) > MAX_FILE_BYTES:
             raise GraphError(f"the file is larger than {MAX_FILE_BYTES >> 20} MiB: not a "
                              "pipeline file", file=str(path))
-        text = path.read_text(encoding="utf-8")
+        # universal newlines, as Path.read_text gave
+        text = data.decode("utf-8").replace("\r\n", "\n").replace("\r", "\n")
     except OSError as exc:
         raise GraphError(f"cannot read pipeline file: {exc.strerror}", file=str(path)) from None
     except UnicodeDecodeError as exc:
-        line = path.read_bytes()[: exc.start].count(b"\n") + 1
+        line = data[: exc.start].count(b"\n") + 1
         raise GraphError(f"not UTF-8 text (byte {exc.start})", file=str(path),
                          line=line) from None
     return load_yaml(text, str(path))

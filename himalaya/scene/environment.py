@@ -68,7 +68,8 @@ _RADIANCE_MAGIC = (b"#?RADIANCE", b"#?RGBE")
 
 MAX_HDR_PIXELS = 256 * 1024 * 1024  # a 32k x 8k panorama fits, a hostile header does not
 MIN_HDR_SIZE = (8, 4)  # an equirect smaller than this has no usable directions
-_RESOLUTION = re.compile(rb"^([-+])([XY]) (\d+) ([-+])([XY]) (\d+)$")
+# 10 digits a side already claim more than MAX_HDR_PIXELS; int() refuses past 4300
+_RESOLUTION = re.compile(rb"^([-+])([XY]) (\d{1,10}) ([-+])([XY]) (\d{1,10})$")
 
 
 def _hdr_resolution(path: Path) -> tuple[int, int]:
@@ -98,8 +99,10 @@ def load_hdr(path: str | Path) -> np.ndarray:
         raise HDRLoadError("no HDR file named (an empty path)")
     if path.is_dir():
         raise HDRLoadError(f"{path}: is a folder, not an HDR file")
-    if not path.is_file():
+    if not path.exists():
         raise HDRLoadError(f"{path}: no such HDR file")
+    if not path.is_file():
+        raise HDRLoadError(f"{path}: not a regular file (a device, a pipe?), not an HDR file")
     with path.open("rb") as f:
         head = f.read(16)
     # OpenCV would happily decode a PNG or JPEG here; only RGBE data is radiance.

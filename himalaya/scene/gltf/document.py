@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import logging
+import stat
 import struct
 import warnings
 from collections.abc import Callable
@@ -34,6 +35,9 @@ class Document:
 
 def read_document(path: Path) -> Document:
     try:
+        # a device or a FIFO (/dev/zero, a pipe) would be read for ever, or block
+        if not stat.S_ISREG(path.stat().st_mode):
+            raise SceneError("not a regular file")
         data = path.read_bytes()
     except FileNotFoundError:
         raise SceneError("file not found") from None
@@ -58,6 +62,8 @@ def _parse_json(data: bytes) -> pygltflib.GLTF2:
         raise SceneError(
             f"not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}"
         ) from None
+    except ValueError as exc:  # an integer of more than 4300 digits
+        raise SceneError(f"not valid JSON: {exc}") from None
     if not isinstance(raw, dict) or not isinstance(raw.get("asset"), dict):
         raise SceneError("not a glTF file: the JSON has no 'asset' object")
     _check_integers(raw)
@@ -80,7 +86,7 @@ def _parse_glb(data: bytes) -> pygltflib.GLTF2:
         if kind == 0x4E4F534A:  # the JSON chunk comes first
             try:
                 raw = json.loads(data[20:20 + length].decode("utf-8"))
-            except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+            except ValueError as exc:  # undecodable, unparsable, or a 5000-digit integer
                 raise SceneError(f"the GLB's JSON chunk is not valid JSON: {exc}") from None
             if isinstance(raw, dict):
                 _check_integers(raw)
@@ -99,6 +105,13 @@ _INTEGER_FIELDS = {
 
 
 def _check_integers(raw: dict) -> None:
+    """The fields pygltflib coerces without a word: integers from strings or floats, and
+    extension lists from a string (into a list of its letters)."""
+    for name in ("extensionsUsed", "extensionsRequired"):
+        v = raw.get(name)
+        if v is not None and (not isinstance(v, list) or
+                              not all(isinstance(e, str) for e in v)):
+            raise SceneError(f"{name} must be a list of extension names (is {v!r})")
     for array, names in _INTEGER_FIELDS.items():
         items = raw.get(array)
         if not isinstance(items, list):

@@ -37,7 +37,10 @@ def decode_rgba8(data: bytes) -> np.ndarray:
                 return _to_rgba8(img)
     except SceneError:
         raise
-    except (UnidentifiedImageError, OSError, ValueError, SyntaxError) as exc:
+    # DecompressionBombError: past twice its own limit Pillow refuses at open, before
+    # the size check above can (a header claiming 65535x65535)
+    except (UnidentifiedImageError, OSError, ValueError, SyntaxError,
+            Image.DecompressionBombError) as exc:
         raise SceneError(f"cannot decode the image: {exc}") from None
 
 

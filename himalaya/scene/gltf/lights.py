@@ -16,7 +16,13 @@ _TYPES = ("directional", "point", "spot")
 
 
 def light_definitions(gltf: pygltflib.GLTF2) -> list[dict]:
-    lights = ((gltf.extensions or {}).get(EXTENSION) or {}).get("lights") or []
+    extensions = gltf.extensions or {}
+    if not isinstance(extensions, dict):
+        raise SceneError(f"extensions must be an object (is {extensions!r})")
+    ext = extensions.get(EXTENSION) or {}
+    if not isinstance(ext, dict):
+        raise SceneError(f"extensions.{EXTENSION} must be an object (is {ext!r})")
+    lights = ext.get("lights") or []
     if not isinstance(lights, list):
         raise SceneError(f"extensions.{EXTENSION}.lights must be a list")
     return lights

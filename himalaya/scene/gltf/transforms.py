@@ -6,6 +6,7 @@ import numpy as np
 import pygltflib
 
 from himalaya.scene.gltf.errors import SceneError
+from himalaya.scene.gltf.values import FLOAT32_MAX
 
 
 def quaternion_matrices(q: np.ndarray) -> np.ndarray:
@@ -52,4 +53,7 @@ def _vector(value: object, n: int, what: str, field: str,
         v = np.zeros(0)
     if v.shape != (n,) or not np.isfinite(v).all():
         raise SceneError(f"{what}: {field} must be {n} finite numbers (is {value!r})")
+    if (np.abs(v) > FLOAT32_MAX).any():  # the GPU's float32 matrices would hold infinity
+        raise SceneError(f"{what}: {field} must be within float32 range, |x| <= 3.4e38 "
+                         f"(is {value!r})")
     return v

@@ -6,12 +6,19 @@ import math
 
 from himalaya.scene.gltf.errors import SceneError
 
+# Scene values reach the GPU as float32: past this, 1e308 is infinity there.
+FLOAT32_MAX = 3.4028234663852886e38
+
 
 def number(value: object, default: float, owner: str, field: str) -> float:
     if value is None:
         return default
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+    if isinstance(value, bool) or not isinstance(value, int | float) or (
+            isinstance(value, float) and not math.isfinite(value)):
         raise SceneError(f"{owner}: {field} must be a finite number (is {value!r})")
+    if abs(value) > FLOAT32_MAX:  # an int of 400 digits too, which math.isfinite refuses
+        raise SceneError(f"{owner}: {field} must be within float32 range, |x| <= 3.4e38 "
+                         f"(is {value!r})")
     return float(value)
 
 
