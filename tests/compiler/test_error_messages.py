@@ -77,3 +77,17 @@ def test_a_bad_pass_name_points_at_its_key():
         outputs: [x]
     """)
     assert_error(err, 5, "passes.not ok!", "'not ok!' is not a valid pass name")
+
+
+def test_an_image_refused_its_size_gets_one_error_not_one_per_piece():
+    from pathlib import Path
+
+    from himalaya.graph.compiler import compile_plan
+    from himalaya.graph.errors import GraphError
+    from himalaya.graph.state import CompileOptions
+
+    chain = Path(__file__).resolve().parents[2] / "pipelines" / "examples" / "mip_chain.yaml"
+    with pytest.raises(GraphError) as info:
+        compile_plan(chain, CompileOptions(viewport=(32, 32)))  # too small for 6 mips
+    text = str(info.value)
+    assert "asks for 6 mips" in text and "both reads and writes" not in text, text

@@ -146,8 +146,12 @@ def validate(
     _declare_persistent(doc, nodes, decls, settings, options, errors)
     extents = _extents(doc, decls, options.viewport, errors)
     nodes = [_with_subranges(doc, n, decls, extents, errors) for n in nodes]
+    # an image whose extent was refused has no subresources to tell its pieces apart: its
+    # one error stands for it
+    unsized = {name for name, d in decls.items() if d.image is not None and name not in extents}
     for n in nodes:
-        _check_same_resource_twice(doc, n.name, n.uses, errors)
+        _check_same_resource_twice(doc, n.name, tuple(u for u in n.uses
+                                                      if u.resource not in unsized), errors)
     _check_resolves(doc, nodes, decls, errors)
     for i, out in enumerate(spec.outputs):
         if out not in decls:
