@@ -35,7 +35,13 @@ def validation_guard(request: pytest.FixtureRequest) -> Iterator[None]:
         yield
         return
     ctx = request.getfixturevalue("vk_ctx")
-    ctx.validation.clear()
+    if ctx.validation.messages:
+        # made while a module or session fixture set up, before this guard ran: clearing
+        # them would hide a fixture's misuse of the API
+        messages = list(ctx.validation.messages)
+        ctx.validation.clear()
+        pytest.fail(f"validation messages during fixture setup:\n{_format(messages)}",
+                    pytrace=False)
     request.node.stash[_CTX_KEY] = ctx
     yield
     if ctx.validation.messages:

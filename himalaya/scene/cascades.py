@@ -76,8 +76,10 @@ def fit_cascades(
         corners = _slice_corners(camera, start, end, aspect)
         ls = (light_view[:3, :3] @ corners.T).T + light_view[:3, 3]
         mn, mx = ls.min(axis=0), ls.max(axis=0)
-        # a square box of the slice's largest extent, snapped to texels
-        extent = max(mx[0] - mn[0], mx[1] - mn[1]) * 0.5 * 1.02
+        # a square box of the slice's largest extent, snapped to texels: besides a 2%
+        # margin it has room for the snap, which moves its centre by up to one texel
+        # (2 / resolution of its width), so that the slice stays inside at any resolution
+        extent = max(mx[0] - mn[0], mx[1] - mn[1]) * 0.5 * 1.02 / (1.0 - 2.0 / resolution)
         texel = 2.0 * extent / resolution
         cx = np.floor((mn[0] + mx[0]) * 0.5 / texel) * texel
         cy = np.floor((mn[1] + mx[1]) * 0.5 / texel) * texel

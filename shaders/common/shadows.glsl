@@ -6,6 +6,7 @@
 #ifndef HIMALAYA_SHADOWS_GLSL
 #define HIMALAYA_SHADOWS_GLSL
 
+#include "brdf.glsl"  // saturate
 #include "frame.glsl"
 #include "shadow_cascades.glsl"
 

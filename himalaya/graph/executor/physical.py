@@ -74,7 +74,9 @@ class PhysicalResources:
                 if r.type == "image":
                     handles.append(ctx.resources.create_image(name, self._image_desc(r, families)))
                 else:
-                    usage = usage_flags("VK_BUFFER_USAGE_", r.usage)
+                    # any buffer can be read back (Executor.readback), as any image can
+                    usage = (usage_flags("VK_BUFFER_USAGE_", r.usage)
+                             | vk.VK_BUFFER_USAGE_TRANSFER_SRC_BIT)
                     memory = "upload" if r.lifetime == "per_frame" else "device"
                     handles.append(ctx.resources.create_buffer(
                         name, r.bytes, usage, memory, queue_families=families))
