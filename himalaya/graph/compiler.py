@@ -60,6 +60,9 @@ class PlanCache:
     _plans: dict[tuple, tuple[GraphState, Plan]] = field(default_factory=dict)
     hits: int = 0
     misses: int = 0
+    # least recently used plans go first: a viewer compiles one for every window size it
+    # is dragged through and every saved edit, and a session must not keep them all
+    capacity: int = 8
 
     def key(self, doc: PipelineDoc, options: CompileOptions) -> tuple:
         structural = []
@@ -93,14 +96,17 @@ class PlanCache:
 
     def get(self, doc: PipelineDoc, options: CompileOptions) -> Plan:
         key = self.key(doc, options)
-        hit = self._plans.get(key)
+        hit = self._plans.pop(key, None)
         if hit is not None:
             self.hits += 1
+            self._plans[key] = hit  # insertion order is use order
             return hit[1]
         self.misses += 1
         state = compile_state(doc, options, self.registry)
         result = plan(state)
         self._plans[key] = (state, result)
+        while len(self._plans) > max(1, self.capacity):
+            del self._plans[next(iter(self._plans))]
         return result
 
     def state_for(self, doc: PipelineDoc, options: CompileOptions) -> GraphState:

@@ -82,10 +82,10 @@ class StagingRing:
             raise StagingExhaustedError(
                 f"upload of {size} bytes exceeds the {self.capacity}-byte staging ring"
             )
+        # reclaimed at every allocation, not only when the ring is full: segments of
+        # small uploads would otherwise pile up for as long as the ring takes to wrap
+        self.reclaim()
         start = self._place(size, alignment)
-        if start is None:
-            self.reclaim()
-            start = self._place(size, alignment)
         while start is None:
             oldest = self._segments[0][2]
             if oldest is None:
