@@ -6,6 +6,9 @@
 #include "brdf.glsl"
 #include "scene.glsl"
 
+// bindless index of the default flat normal map (himalaya.rhi.bindless.FLAT_NORMAL)
+#define TEXTURE_FLAT_NORMAL 2u
+
 struct Surface {
     vec3 base_color;
     float alpha;
@@ -44,8 +47,15 @@ Surface evaluate_material(uint material_index, vec3 geometric_normal, vec4 tange
         n = -n;
         t = -t;
     }
-    vec3 n_ts = decode_normal_map(sample_material(m, SLOT_NORMAL, uv0, uv1));
-    s.normal = perturb_normal(n, t, n_ts, m.normal_scale);
+    // Without a normal map the normal is the vertex normal: the default texel, 128 in
+    // UNORM8, decodes to 2 * 128 / 255 - 1 = 0.0039 in x and y and would tilt every such
+    // surface by 0.3 degrees (+0.8 % light from a sun 65 degrees from the zenith).
+    if (m.tex[SLOT_NORMAL] == TEXTURE_FLAT_NORMAL) {
+        s.normal = n;
+    } else {
+        vec3 n_ts = decode_normal_map(sample_material(m, SLOT_NORMAL, uv0, uv1));
+        s.normal = perturb_normal(n, t, n_ts, m.normal_scale);
+    }
     return s;
 }
 
