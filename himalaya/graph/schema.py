@@ -6,7 +6,7 @@ import hashlib
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, get_args, get_origin
 
 from pydantic import (
     BaseModel,
@@ -248,8 +248,6 @@ def _union_message(field: tuple[str | int, ...], err: Any) -> str:
 
 def _field_description(model: type[BaseModel], loc: tuple[str | int, ...]) -> str:
     """The description of the model field at ``loc`` (through dict and list values)."""
-    from typing import get_args, get_origin
-
     annotation: Any = model
     description = ""  # a dict's or list's: what its values are
     for part in loc:

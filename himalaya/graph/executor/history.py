@@ -60,7 +60,7 @@ class History:
         fd["accumulated_frames"] = self.accumulated_frames(frame)
         valid_frames = self.valid_frames(frame)
         fd["history_valid_frames"] = valid_frames
-        if moved or not self._settled or valid_frames == 0:
+        if moved or not self._settled:  # restart and invalidate unsettle it
             # where last frame's camera saw each point: what temporal passes reproject by
             valid = self._last_view_proj is not None and valid_frames > 0
             fd["prev_view_proj"] = self._last_view_proj if valid else fd["view_proj"]

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from himalaya.graph.plan import Plan, Resource
+from himalaya.graph.slots import Usage
 from himalaya.rhi import vk
 from himalaya.rhi.barriers import BarrierBatch, ImageBarrier
 from himalaya.rhi.context import Context
@@ -176,8 +177,6 @@ def host_buffers(
     ctx: Context, plan: Plan, nodes: Mapping[str, Any], phys: PhysicalResources, frames: int
 ) -> dict[str, list[dict[str, Any]]]:
     """pass -> frame slot -> host_uniform slot -> the mapped bytes of that slot's copy."""
-    from himalaya.graph.slots import Usage
-
     out: dict[str, list[dict[str, Any]]] = {}
     for planned in plan.passes:
         slots = {s.name: s for s in nodes[planned.name].slots}

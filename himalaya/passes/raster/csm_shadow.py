@@ -81,6 +81,9 @@ class CsmShadow(Pass):
         assert isinstance(p, CsmShadow.Params)
         self.cascades = int(setup.settings.get("shadow_cascades", 4))
         self.draws = scene_draws(setup.settings)
+        # (camera, params, viewport, sun) of the last fit, and its block as bytes
+        self._fitted: tuple[Any, ...] | None = None
+        self._block = _NO_CASCADES
         # reverse-Z: pushing a caster away from the light lowers its depth
         common = {
             "vertex_bindings": VERTEX_BINDINGS, "vertex_attributes": VERTEX_ATTRIBUTES,
@@ -105,7 +108,7 @@ class CsmShadow(Pass):
         # A static camera and sun keep last frame's cascades: refit only on a change. The
         # camera and params are held, not their ids, which a new object could reuse.
         fitted = (frame.camera, p, frame.viewport, sun.tobytes())
-        last = getattr(self, "_fitted", None)
+        last = self._fitted
         if (last is None or fitted[0] is not last[0] or fitted[1] is not last[1]
                 or fitted[2:] != last[2:]):
             self._fitted = fitted
