@@ -25,10 +25,11 @@ if [ -z "${VK_DRIVER_FILES:-}" ] && [ -e /usr/local/nvidia/share/vulkan/icd.d/nv
 fi
 export XDG_RUNTIME_DIR=/tmp/xdg-runtime XDG_CACHE_HOME=/tmp/xdg-cache
 mkdir -p -m 700 "$XDG_RUNTIME_DIR"
-python3 -m pip install -q --no-index --find-links .gl/wheels \
-    vulkan cffi pydantic ruamel.yaml pygltflib etcpak texture2ddecoder openexr flip-evaluator \
-    glfw imgui-bundle watchdog \
-    2>&1 | tail -2
+# imgui-bundle (14 MB) is left out of .gl when the carry would pass its 64 MiB limit
+pkgs="vulkan cffi pydantic ruamel.yaml pygltflib etcpak texture2ddecoder openexr flip-evaluator
+      glfw watchdog"
+ls .gl/wheels/imgui_bundle-* >/dev/null 2>&1 && pkgs="$pkgs imgui-bundle"
+python3 -m pip install -q --no-index --find-links .gl/wheels $pkgs 2>&1 | tail -2
 # test assets travel in .gl/assets (../shared does not)
 [ -d .gl/assets ] && export HIMALAYA_ASSETS=$PWD/.gl/assets
 python3 -m pip install -q --no-index --no-build-isolation --no-deps -e . 2>&1 | tail -2

@@ -11,7 +11,9 @@ have_tools() {
     command -v dot >/dev/null 2>&1 || return 1
     command -v spirv-cross >/dev/null 2>&1 || return 1
     python3 -m venv --help >/dev/null 2>&1 || return 1
-    ldconfig -p 2>/dev/null | grep -q 'libvulkan.so.1' || return 1
+    # grep without -q reads to the end: with pipefail, -q's early exit can kill ldconfig
+    # with SIGPIPE and fail the check although the library is there
+    ldconfig -p 2>/dev/null | grep 'libvulkan.so.1' >/dev/null || return 1
     ls /usr/share/vulkan/explicit_layer.d/VkLayer_khronos_validation.json >/dev/null 2>&1 || return 1
     # A Vulkan driver with ray tracing: a vendor GPU driver, or lavapipe from Mesa >= 25.
     if ls /usr/share/vulkan/icd.d/nvidia_icd*.json /etc/vulkan/icd.d/nvidia_icd*.json \
@@ -53,4 +55,5 @@ else
     apt-get update -qq
     apt-get install -y -qq --no-install-recommends mesa-vulkan-drivers glslc $pkgs >/dev/null
 fi
+ldconfig 2>/dev/null || true
 have_tools || { echo "himalaya setup: system packages installed but checks still fail" >&2; exit 1; }
