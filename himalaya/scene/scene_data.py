@@ -98,6 +98,8 @@ class Primitive:
     colors: np.ndarray  # (N, 4) float32, linear
     indices: np.ndarray  # (3T,) uint32
     material: int  # index into SceneData.materials; -1: the default material
+    # TEXCOORD_1 came from the file (not zeros): it is then also the lightmap UV set
+    uv1_from_file: bool = False
 
     @property
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:

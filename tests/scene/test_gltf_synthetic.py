@@ -36,6 +36,7 @@ def test_missing_attributes_are_filled(tmp_path: Path) -> None:
     np.testing.assert_allclose(p.normals, np.tile([0.0, 0.0, 1.0], (4, 1)))
     assert (p.uv0 == 0).all() and (p.uv1 == 0).all() and (p.colors == 1).all()
     assert p.material == -1
+    assert not p.uv1_from_file  # zeros are no lightmap UV set: the bake unwraps it
     np.testing.assert_array_equal(p.indices, QUAD_INDICES)
 
 
@@ -95,6 +96,16 @@ def test_sparse_accessor(tmp_path: Path) -> None:
     p = only_primitive(b.write(tmp_path / "a"))
     np.testing.assert_allclose(p.positions, [[0, 0, 0], [2, 0, 0], [1, 1, 0], [0, 2, 0]])
     np.testing.assert_allclose(p.uv0, [[0, 0], [0, 0], [0.5, 0.25], [0, 0]])
+
+
+def test_a_file_texcoord_1_is_marked_as_brought(tmp_path: Path) -> None:
+    b = GltfBuilder()
+    uv1 = b.accessor(QUAD_UVS * 0.5)
+    b.node(mesh=b.mesh({"POSITION": b.accessor(QUAD_POSITIONS), "TEXCOORD_1": uv1},
+                       b.accessor(QUAD_INDICES)))
+    p = only_primitive(b.write(tmp_path / "a"))
+    assert p.uv1_from_file
+    np.testing.assert_allclose(p.uv1, QUAD_UVS * 0.5)
 
 
 def test_interleaved_normalized_and_quantized(tmp_path: Path) -> None:

@@ -81,7 +81,8 @@ def _build(reader: AccessorReader, prim: pygltflib.Primitive, what: str, mode: i
     indices = triangle_list(_indices(reader, prim, what, count), mode)
 
     uv0 = _finite(attribute("TEXCOORD_0", (2,)), (count, 2), 0.0)
-    uv1 = _finite(attribute("TEXCOORD_1", (2,)), (count, 2), 0.0)
+    file_uv1 = attribute("TEXCOORD_1", (2,))
+    uv1 = _finite(file_uv1, (count, 2), 0.0)
     colors = _colors(attribute("COLOR_0", (3, 4)), count)
     file_normals = attribute("NORMAL", (3,))
     normals = (generate_normals(positions, indices) if file_normals is None
@@ -99,6 +100,7 @@ def _build(reader: AccessorReader, prim: pygltflib.Primitive, what: str, mode: i
         uv0=uv0, uv1=uv1, colors=colors,
         indices=indices.astype(np.uint32),
         material=material,
+        uv1_from_file=file_uv1 is not None,
     )
 
 
