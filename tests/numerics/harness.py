@@ -84,7 +84,10 @@ class Batch:
         self.cases[name] = case
         return case
 
-    def run(self, ctx: Any) -> dict[str, Case]:
+    def run(self, ctx: Any, *, standard_sets: bool = False) -> dict[str, Case]:
+        """One dispatch over every case's rows. ``standard_sets`` also binds sets 0 and 1
+        (scene, frame and bindless textures) for shaders that call product code reading
+        them; the caller has filled them."""
         from himalaya.rhi import vk
         from himalaya.rhi.commands import readback_buffer
         from himalaya.rhi.push_descriptors import PushDescriptorWriter
@@ -108,6 +111,8 @@ class Batch:
 
             def record(cmd: Any) -> None:
                 pipe.bind(cmd)
+                if standard_sets:
+                    ctx.descriptors.bind_standard_sets(cmd, pipe.bind_point, pipe.layout, 0)
                 writer.push(cmd, pipe.bind_point, pipe.layout)
                 vk.lib.vkCmdDispatch(cmd, (n + LOCAL_SIZE - 1) // LOCAL_SIZE, 1, 1)
 

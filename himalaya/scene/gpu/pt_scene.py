@@ -23,9 +23,7 @@ class PtScene:
         self.ctx = ctx
         self.accel = SceneAccel.build(ctx, gpu_scene)  # type: ignore[arg-type]
         self._buffers: list[BufferHandle] = []
-        self.env_image: ImageHandle | None = None
-        self.env_index = 0
-        env_data = self._environment(equirect)
+        self.environment = EnvironmentSampling(ctx, equirect)
         emit = emitter_table(gpu_scene.scene)  # type: ignore[attr-defined]
         self.emitter_count = emit.count
         # data[] starts after the four header words: the CDF, then the triangles
@@ -36,35 +34,13 @@ class PtScene:
         payload = np.concatenate([emit.cdf, tris4.reshape(-1)]).astype(np.float32)
         emitters = self._upload("pt.emitters", np.concatenate([header.view(np.uint8),
                                                                payload.view(np.uint8)]))
-        env = self._upload("pt.environment", env_data)
         bindings = FrameBindings.of(ctx)
         bindings.bind("geometry_info", self.accel.geometry_info)
         bindings.bind_tlas(self.accel.tlas)
-        bindings.bind("env_table", env)
         bindings.bind("emitters", emitters)
 
-    def _environment(self, equirect: np.ndarray | None) -> np.ndarray:
-        if equirect is None:
-            return np.zeros(4, np.uint32).view(np.uint8)
-        rgba = np.zeros((*equirect.shape[:2], 4), np.float32)
-        rgba[..., :3] = np.nan_to_num(equirect[..., :3], nan=0.0, posinf=0.0).clip(min=0.0)
-        h, w = rgba.shape[:2]
-        self.env_image = self.ctx.resources.create_image(
-            "pt.environment", ImageDesc("rgba32f", w, h))
-        upload_image(self.ctx, self.env_image, rgba, "SHADER_READ_ONLY_OPTIMAL")
-        self.env_index = self.ctx.descriptors.register_texture(self.env_image, "nearest_clamp")
-        table = environment_table(rgba)
-        header = np.array([w, h, 0, self.env_index], np.uint32)
-        header[2] = np.float32(table.pdf_scale).view(np.uint32)
-        cdf = np.concatenate([table.marginal_cdf, table.conditional_cdf.reshape(-1)])
-        return np.concatenate([header.view(np.uint8), cdf.astype(np.float32).view(np.uint8)])
-
     def _upload(self, name: str, data: np.ndarray) -> BufferHandle:
-        raw = np.ascontiguousarray(data).view(np.uint8).reshape(-1)
-        if raw.size < 16:
-            raw = np.concatenate([raw, np.zeros(16 - raw.size, np.uint8)])
-        h = self.ctx.resources.create_buffer(name, raw.size, STORAGE, "device")
-        upload_buffer(self.ctx, h, raw)
+        h = _upload(self.ctx, name, data)
         self._buffers.append(h)
         return h
 
@@ -73,7 +49,50 @@ class PtScene:
         for h in self._buffers:
             self.ctx.resources.destroy(h)
         self._buffers.clear()
-        if self.env_image is not None:
-            self.ctx.descriptors.release_texture(self.env_index)
-            self.ctx.resources.destroy(self.env_image)
-            self.env_image = None
+        self.environment.destroy()
+
+
+class EnvironmentSampling:
+    """The environment as the path tracer's importance sampler reads it: the equirect
+    texture (bindless, nearest) and the table (binding 7: header w, h, pdf scale and the
+    texture's index, then the marginal and conditional CDFs of light_sampling). Bound at
+    construction; any integrator that samples the environment (the reference view, the
+    bake) shares this packing."""
+
+    def __init__(self, ctx: Context, equirect: np.ndarray | None) -> None:
+        self.ctx = ctx
+        self.image: ImageHandle | None = None
+        self.index = 0
+        self.table = _upload(ctx, "pt.environment", self._pack(equirect))
+        FrameBindings.of(ctx).bind("env_table", self.table)
+
+    def _pack(self, equirect: np.ndarray | None) -> np.ndarray:
+        if equirect is None:
+            return np.zeros(4, np.uint32).view(np.uint8)
+        rgba = np.zeros((*equirect.shape[:2], 4), np.float32)
+        rgba[..., :3] = np.nan_to_num(equirect[..., :3], nan=0.0, posinf=0.0).clip(min=0.0)
+        h, w = rgba.shape[:2]
+        self.image = self.ctx.resources.create_image("pt.environment", ImageDesc("rgba32f", w, h))
+        upload_image(self.ctx, self.image, rgba, "SHADER_READ_ONLY_OPTIMAL")
+        self.index = self.ctx.descriptors.register_texture(self.image, "nearest_clamp")
+        table = environment_table(rgba)
+        header = np.array([w, h, 0, self.index], np.uint32)
+        header[2] = np.float32(table.pdf_scale).view(np.uint32)
+        cdf = np.concatenate([table.marginal_cdf, table.conditional_cdf.reshape(-1)])
+        return np.concatenate([header.view(np.uint8), cdf.astype(np.float32).view(np.uint8)])
+
+    def destroy(self) -> None:
+        self.ctx.resources.destroy(self.table)
+        if self.image is not None:
+            self.ctx.descriptors.release_texture(self.index)
+            self.ctx.resources.destroy(self.image)
+            self.image = None
+
+
+def _upload(ctx: Context, name: str, data: np.ndarray) -> BufferHandle:
+    raw = np.ascontiguousarray(data).view(np.uint8).reshape(-1)
+    if raw.size < 16:  # a storage buffer binding of zero bytes is not allowed
+        raw = np.concatenate([raw, np.zeros(16 - raw.size, np.uint8)])
+    h = ctx.resources.create_buffer(name, raw.size, STORAGE, "device")
+    upload_buffer(ctx, h, raw)
+    return h
