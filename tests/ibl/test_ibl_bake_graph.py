@@ -35,6 +35,10 @@ def test_the_bake_is_a_pipeline_file():
 
 @pytest.mark.parametrize("hdri", HDRIS)
 def test_graph_bake_matches_the_recording(vk_ctx, assets, hdri):
+    """A regression guard, not a correctness reference: the references are what the old
+    recording baked, so this says the graph bakes the same, not that the bake is right
+    (tests/ibl/test_bake.py and tests/raster/test_ibl_furnace.py say that). Checked per
+    texel, so no local error is averaged away."""
     equirect = load_hdr(assets / "hdri" / f"{hdri}.hdr")[::8, ::8]  # 128x64
     reference = np.load(REFERENCES / f"ibl_{hdri}.npz")
     ibl = IBLBaker(vk_ctx).bake(sanitize_equirect(equirect), **PARAMS.as_dict())

@@ -8,6 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tests.golden import assert_matches_golden
+
 pytestmark = pytest.mark.gpu
 REFERENCES = Path(__file__).resolve().parent / "references"
 SIZE = (96, 64)
@@ -67,15 +69,6 @@ def test_every_asset_renders(vk_ctx, assets, model):
     assert ldr[..., :3].std() > 1.0, "a flat image: nothing was drawn"
 
 
-def _flip(reference: np.ndarray, test: np.ndarray) -> float:
-    import flip_evaluator
-
-    ref = reference[..., :3].astype(np.float32) / 255.0
-    img = test[..., :3].astype(np.float32) / 255.0
-    _, mean, _ = flip_evaluator.evaluate(ref, img, "LDR")
-    return float(mean)
-
-
 REFERENCE_SCENES = {
     "default": None,
     "damaged_helmet": "DamagedHelmet/DamagedHelmet.glb",
@@ -84,8 +77,32 @@ REFERENCE_SCENES = {
 }
 
 
+# (mean, 99th percentile) of per-pixel FLIP over the content crop (tests/golden.py) that
+# each golden may reach. Measured on lavapipe (Mesa, llvmpipe), two runs bit-identical:
+#   default         0.0     0.0    (remade 2026-12-22: the old one predated the light tiles
+#                                   and the BRDF numerics fixes, 0.020 / 0.129)
+#   damaged_helmet  0.0027  0.013
+#   alpha_blend     0.0015  0.009
+#   suzanne         0.0050  0.028
+# Each limit is 1.5 to 3 times its measurement: headroom for another Mesa or CPU that
+# rounds differently. Two IBL sign bugs the old whole-frame mean < 0.02 let through
+# (damaged_helmet at 0.014 with the diffuse weighted by 1 + E, alpha_blend at 0.015 with
+# reflect(V, N)) score 0.043 and 0.053 mean, 0.21 and 0.16 p99 on their crops.
+GOLDEN_LIMITS = {
+    "default": (0.006, 0.04),
+    "damaged_helmet": (0.006, 0.04),
+    "alpha_blend": (0.004, 0.03),
+    "suzanne": (0.01, 0.06),
+}
+
+
 @pytest.mark.parametrize("name", sorted(REFERENCE_SCENES))
 def test_matches_reference(vk_ctx, assets, name):
+    """A regression guard, not a correctness reference: the golden frames were made by this
+    renderer, so they notice a frame that moved, not one that was always wrong (the
+    analytic and path-traced tests say what is right). FLIP is taken over the crop of the
+    reference that holds content, as a mean and a 99th percentile, so a local error is not
+    averaged away by the sky."""
     from PIL import Image
 
     model = REFERENCE_SCENES[name]
@@ -93,8 +110,8 @@ def test_matches_reference(vk_ctx, assets, name):
                   size=(128, 96)) as r:
         image = r.render(2)
     reference = np.array(Image.open(REFERENCES / f"{name}.png"))
-    # lavapipe against lavapipe: only rounding differs; a wrong pass moves FLIP well over
-    assert _flip(reference, image) < 0.02
+    max_mean, max_high = GOLDEN_LIMITS[name]
+    assert_matches_golden(reference, image, max_mean=max_mean, max_high=max_high)
 
 
 @pytest.mark.parametrize("msaa", [1, 2, 4, 8])
