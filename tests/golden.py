@@ -130,3 +130,19 @@ def assert_matches_golden(
     assert score.mean <= max_mean, f"mean FLIP over the crop over {max_mean}: {report}"
     assert score.high <= max_high, f"p{PERCENTILE:g} FLIP over the crop over {max_high}: {report}"
     return score
+
+
+# The goldens (and other frozen texels) were made on lavapipe. Another device rasterizes
+# edges, picks mips and quantizes bilinear weights differently; on an NVIDIA H200 the
+# crop means came to 0.013 (default), 0.016 (DamagedHelmet) and 0.034 (AlphaBlendModeTest,
+# minified alpha-masked checkers), differences only at edges and in masked texels, which
+# any limit loose enough for them would not catch a regression with.
+REFERENCE_DEVICE_TYPE = "cpu"
+
+
+def skip_unless_reference_device(ctx) -> None:
+    import pytest
+
+    if ctx.caps.device_type != REFERENCE_DEVICE_TYPE:
+        pytest.skip(f"frozen lavapipe output: {ctx.caps.device_name} is not the device "
+                    "the references were made on (a regression guard for CI)")

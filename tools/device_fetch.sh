@@ -12,6 +12,8 @@ mkdir -p .gl/debs .gl/wheels
     --platform manylinux2014_x86_64 --platform manylinux_2_17_x86_64 \
     --platform manylinux_2_28_x86_64 -d .gl/wheels \
     vulkan==1.3.275.1 cffi pycparser pydantic ruamel.yaml pygltflib etcpak archspec \
-    texture2ddecoder openexr flip-evaluator glfw imgui-bundle watchdog
+    texture2ddecoder openexr flip-evaluator glfw imgui-bundle watchdog xatlas
+# rectpack ships only as a source archive: carry it as a wheel built here
+.venv/bin/pip wheel -q --no-deps -w .gl/wheels rectpack
 # the test assets (pyoidn's 87 MB wheel is over the carry limit: denoise tests stay here)
 mkdir -p .gl/assets && cp -r ../shared/assets/gltf ../shared/assets/hdri .gl/assets/

@@ -27,7 +27,7 @@ export XDG_RUNTIME_DIR=/tmp/xdg-runtime XDG_CACHE_HOME=/tmp/xdg-cache
 mkdir -p -m 700 "$XDG_RUNTIME_DIR"
 # imgui-bundle (14 MB) is left out of .gl when the carry would pass its 64 MiB limit
 pkgs="vulkan cffi pydantic ruamel.yaml pygltflib etcpak texture2ddecoder openexr flip-evaluator
-      glfw watchdog"
+      glfw watchdog xatlas rectpack"
 ls .gl/wheels/imgui_bundle-* >/dev/null 2>&1 && pkgs="$pkgs imgui-bundle"
 python3 -m pip install -q --no-index --find-links .gl/wheels $pkgs 2>&1 | tail -2
 # test assets travel in .gl/assets (../shared does not)

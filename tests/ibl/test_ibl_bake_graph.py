@@ -17,6 +17,7 @@ from himalaya.rhi.commands import readback_image
 from himalaya.scene.environment import load_hdr
 from himalaya.scene.ibl.baker import BAKE_PIPELINE, IBLBaker, sanitize_equirect
 from himalaya.scene.ibl.params import BakeParams
+from tests.golden import skip_unless_reference_device
 
 pytestmark = pytest.mark.gpu
 REFERENCES = Path(__file__).resolve().parent / "references"
@@ -39,6 +40,7 @@ def test_graph_bake_matches_the_recording(vk_ctx, assets, hdri):
     recording baked, so this says the graph bakes the same, not that the bake is right
     (tests/ibl/test_bake.py and tests/raster/test_ibl_furnace.py say that). Checked per
     texel, so no local error is averaged away."""
+    skip_unless_reference_device(vk_ctx)  # bilinear weights of other GPUs differ by 1e-2
     equirect = load_hdr(assets / "hdri" / f"{hdri}.hdr")[::8, ::8]  # 128x64
     reference = np.load(REFERENCES / f"ibl_{hdri}.npz")
     ibl = IBLBaker(vk_ctx).bake(sanitize_equirect(equirect), **PARAMS.as_dict())

@@ -52,7 +52,10 @@ def test_no_nan_or_inf_in_any_output(run):
 
 def test_sanitize_is_exact(run):
     case = run["sanitize"]
-    np.testing.assert_array_equal(case.result(), reference_sanitize(case.rows["a"]))
+    got, want = case.result(), reference_sanitize(case.rows["a"])
+    # Vulkan lets a device flush denormals to zero (NVIDIA does): exact otherwise
+    want[(np.abs(want) < np.finfo(np.float32).tiny) & (got == 0)] = 0.0
+    np.testing.assert_array_equal(got, want)
 
 
 def test_karis_weight_is_positive_and_at_most_one(run):

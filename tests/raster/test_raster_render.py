@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tests.golden import assert_matches_golden
+from tests.golden import assert_matches_golden, skip_unless_reference_device
 
 pytestmark = pytest.mark.gpu
 REFERENCES = Path(__file__).resolve().parent / "references"
@@ -105,6 +105,7 @@ def test_matches_reference(vk_ctx, assets, name):
     averaged away by the sky."""
     from PIL import Image
 
+    skip_unless_reference_device(vk_ctx)
     model = REFERENCE_SCENES[name]
     with renderer(vk_ctx, None if model is None else assets / "gltf" / model,
                   size=(128, 96)) as r:
