@@ -13,6 +13,8 @@ from typing import Literal
 
 import numpy as np
 
+from himalaya.scene.lightmap.placement import LightmapLayout
+
 AlphaMode = Literal["OPAQUE", "MASK", "BLEND"]
 TextureSlot = Literal["base_color", "metallic_roughness", "normal", "occlusion", "emissive"]
 TEXTURE_SLOTS: tuple[TextureSlot, ...] = (
@@ -171,6 +173,8 @@ class SceneData:
     lights: list[Light] = field(default_factory=list)
     name: str = ""
     source: str = ""  # file path, or "builtin:default"
+    # where each instance's lightmap texels lie, once lightmap UVs are prepared
+    lightmap: LightmapLayout | None = None
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """World-space axis-aligned bounds of every instance."""

@@ -12,8 +12,9 @@ import networkx as nx
 import numpy as np
 import pytest
 
-from himalaya.scene.lightmap import LightmapUVParams, prepare_lightmap_uvs
 from himalaya.scene.lightmap import unwrap as unwrap_module
+from himalaya.scene.lightmap.layout import prepare_lightmap_uvs
+from himalaya.scene.lightmap.params import LightmapUVParams
 from himalaya.scene.lightmap.unwrap import unwrap_mesh
 from himalaya.scene.procedural import box, plane, uv_sphere
 from himalaya.scene.scene_data import Instance, Mesh, SceneData
@@ -131,6 +132,7 @@ def test_density_is_texels_per_metre_of_the_largest_instance(cache):
     assert texels.sum() == pytest.approx(world_area_large * 10.0 ** 2, rel=0.02)
     assert prepared.density[0] == pytest.approx(10.0)
     assert prepared.unwrapped == (0,)
+    assert prepared.scene.lightmap is prepared.layout
 
 
 def test_rectangles_never_overlap_and_stay_on_their_page(cache):

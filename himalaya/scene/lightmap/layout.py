@@ -20,6 +20,7 @@ import numpy as np
 import rectpack
 
 from himalaya.scene.lightmap.params import LightmapUVParams
+from himalaya.scene.lightmap.placement import InstancePlacement, LightmapLayout
 from himalaya.scene.lightmap.unwrap import MeshUnwrap, unwrap_mesh
 from himalaya.scene.scene_data import Mesh, Primitive, SceneData
 
@@ -31,40 +32,8 @@ _SHRINK_STEPS = 6
 
 
 @dataclass(frozen=True)
-class InstancePlacement:
-    """Where one instance's lightmap lies: page and texel rectangle (gutter excluded)."""
-
-    instance: int
-    page: int
-    x: int
-    y: int
-    width: int
-    height: int
-
-    def scale_offset(self, page_size: int) -> tuple[float, float, float, float]:
-        """(sx, sy, ox, oy): page UV = mesh lightmap UV * (sx, sy) + (ox, oy)."""
-        p = float(page_size)
-        return (self.width / p, self.height / p, self.x / p, self.y / p)
-
-
-@dataclass(frozen=True)
-class LightmapLayout:
-    page_size: int
-    pages: int
-    # one per instance of the scene; None for an instance with no surface area
-    placements: tuple[InstancePlacement | None, ...]
-
-    def texels_per_page(self) -> tuple[int, ...]:
-        counts = [0] * self.pages
-        for p in self.placements:
-            if p is not None:
-                counts[p.page] += p.width * p.height
-        return tuple(counts)
-
-
-@dataclass(frozen=True)
 class LightmapScene:
-    scene: SceneData  # the scene with every lightmapped mesh's lightmap UVs in uv1
+    scene: SceneData  # lightmap UVs in uv1 of every lightmapped mesh; .lightmap is layout
     layout: LightmapLayout
     unwrapped: tuple[int, ...]  # meshes unwrapped here; the others kept their TEXCOORD_1
     density: tuple[float, ...]  # per mesh: texels per metre its largest instance got
@@ -94,7 +63,8 @@ def prepare_lightmap_uvs(
         sizes[m] = (unwrap.width, unwrap.height)
         unwrapped.append(m)
     layout = _pack(scene, sizes, params)
-    return LightmapScene(replace(scene, meshes=meshes), layout, tuple(unwrapped), tuple(density))
+    prepared = replace(scene, meshes=meshes, lightmap=layout)
+    return LightmapScene(prepared, layout, tuple(unwrapped), tuple(density))
 
 
 def _world_area(mesh: Mesh, transform: np.ndarray) -> float:
