@@ -91,6 +91,9 @@ class Renderer:
             if self.ctx.caps.ray_tracing:
                 features.add("ray_tracing")
             settings = {**(settings or {}), "scene_draws": self.gpu_scene.draw_count}
+            if self.scene.lightmap is not None:  # what the lightmap passes size pages by
+                settings["lightmap_pages"] = self.scene.lightmap.pages
+                settings["lightmap_page_size"] = self.scene.lightmap.page_size
             self._options = CompileOptions(viewport=size, features=frozenset(features),
                                            overrides=overrides or {}, settings=settings,
                                            present=present,

@@ -11,6 +11,7 @@ FEATURES: dict[str, str] = {
     "emissive": "the scene has no emissive materials",
     "double_sided": "the scene has no double-sided materials",
     "lightmapped": "the scene has no lightmaps",
+    "lightmap_uvs": "the scene has no lightmap layout (the bake prepares one)",
     "environment": "the scene has no environment map",
     "ray_tracing": "the device has no ray-tracing support",
 }

@@ -208,4 +208,6 @@ class SceneData:
                 found.add("emissive")
         for light in self.lights:
             found.add("directional_light" if light.type == "directional" else "punctual_lights")
+        if self.lightmap is not None and self.lightmap.pages > 0:
+            found.add("lightmap_uvs")
         return frozenset(found)

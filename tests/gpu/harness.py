@@ -5,7 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 
-def dispatch_to_floats(ctx, shader: str, count: int) -> np.ndarray:
+def dispatch_to_floats(ctx, shader: str, count: int, inputs: tuple = ()) -> np.ndarray:
+    """Runs ``shader`` once; it writes ``count`` floats to set 2 binding 0 and may read
+    the storage buffers ``inputs`` at bindings 1, 2, ..."""
     from himalaya.rhi import vk
     from himalaya.rhi.commands import readback_buffer
     from himalaya.rhi.descriptors import PushDescriptorWriter
@@ -13,8 +15,9 @@ def dispatch_to_floats(ctx, shader: str, count: int) -> np.ndarray:
     usage = vk.VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | vk.VK_BUFFER_USAGE_TRANSFER_SRC_BIT
     out = ctx.resources.create_buffer("harness_out", 4 * count, usage, "device")
     try:
-        pipe = ctx.pipelines.compute(shader, push_kinds=("storage_buffer",))
-        writer = PushDescriptorWriter(ctx, ("storage_buffer",), [out])
+        kinds = ("storage_buffer",) * (1 + len(inputs))
+        pipe = ctx.pipelines.compute(shader, push_kinds=kinds)
+        writer = PushDescriptorWriter(ctx, kinds, [out, *inputs])
 
         def record(cmd):
             pipe.bind(cmd)

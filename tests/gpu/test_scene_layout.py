@@ -45,3 +45,21 @@ def test_scene_structs_match_shader(vk_ctx):
     finally:
         for h in handles:
             ctx.resources.destroy(h)
+
+
+def test_lightmap_draw_matches_shader(vk_ctx):
+    from himalaya.rhi import vk
+    from himalaya.rhi.commands import upload_buffer
+    from himalaya.scene.gpu.layout import LIGHTMAP_DRAW
+
+    from .harness import dispatch_to_floats
+
+    rec, expected = _fill(LIGHTMAP_DRAW, iter(range(1, 100)))
+    usage = vk.VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT
+    h = vk_ctx.resources.create_buffer("lightmap_layout", LIGHTMAP_DRAW.itemsize, usage, "device")
+    try:
+        upload_buffer(vk_ctx, h, rec.view(np.uint8))
+        got = dispatch_to_floats(vk_ctx, "tests/lightmap_layout.comp", len(expected), (h,))
+        np.testing.assert_array_equal(got, np.array(expected, np.float32))
+    finally:
+        vk_ctx.resources.destroy(h)

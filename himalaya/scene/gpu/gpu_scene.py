@@ -18,6 +18,7 @@ from himalaya.rhi.frame_bindings import FrameBindings
 from himalaya.rhi.handles import BufferHandle
 from himalaya.scene.gpu.build import BUCKETS, SceneArrays, build_arrays
 from himalaya.scene.gpu.layout import TEXTURE_SLOT_INDEX
+from himalaya.scene.gpu.lightmap_draws import lightmap_draw_table
 from himalaya.scene.scene_data import SceneData
 
 log = logging.getLogger("himalaya.scene")
@@ -69,6 +70,13 @@ class GpuScene:
         bindings = FrameBindings.of(ctx)
         for name, handle in self.buffers.items():
             bindings.bind(name, handle)
+        # the lightmap passes reach this table by its device address
+        self.lightmap_draws: np.ndarray | None = None
+        self.lightmap_buffer: BufferHandle | None = None
+        if scene.lightmap is not None:
+            self.lightmap_draws = lightmap_draw_table(arrays.draws, scene.lightmap)
+            self.lightmap_buffer = self._upload(
+                "scene.lightmap_draws", self.lightmap_draws, storage)
 
     def _upload(self, name: str, data: np.ndarray, usage: int) -> BufferHandle:
         raw = np.ascontiguousarray(data).view(np.uint8).reshape(-1)

@@ -53,6 +53,18 @@ DRAW = _dtype([
     ("sphere", ("<f4", 4), 32),  # world-space bounding sphere: centre, radius
 ], 48)
 
+# One lightmapped draw (an instance's primitive) as the lightmap passes see it
+# (shaders/common/lightmap.glsl). Lightmap triangle ids number the triangles of every
+# lightmapped draw in order: a texel's coverage stores one, and the G-buffer finds its
+# draw by a binary search over first_triangle.
+LIGHTMAP_DRAW = _dtype([
+    ("draw", "<u4", 0),  # index into the draw buffer
+    ("first_triangle", "<u4", 4),  # lightmap triangle id of the draw's first triangle
+    ("triangles", "<u4", 8),
+    ("page", "<u4", 12),  # layer of the lightmap images
+    ("scale_offset", ("<f4", 4), 16),  # page uv = uv1 * xy + zw
+], 32)
+
 LIGHT_TYPES = {"directional": 0, "point": 1, "spot": 2}
 LIGHT = _dtype([
     ("position_range", ("<f4", 4), 0),  # range 0: unlimited

@@ -66,7 +66,7 @@ def unwrap_mesh(
 ) -> MeshUnwrap:
     """The unwrap of ``primitives`` (object space) at ``texels_per_unit``, from the cache
     when it holds one; ``cache_dir=None`` uses the user's cache folder."""
-    root = cache_dir if cache_dir is not None else default_cache_dir()
+    root = Path(cache_dir) if cache_dir is not None else default_cache_dir()
     entry = root / f"{unwrap_key(primitives, texels_per_unit, padding)}{ENTRY_SUFFIX}"
     payload = read_verified(entry)
     if payload is not None:
