@@ -72,3 +72,29 @@ def test_the_draw_table_refuses_more_triangles_than_a_key_holds():
     layout = LightmapLayout(64, 1, (InstancePlacement(0, 0, 0, 0, 8, 8),))
     with pytest.raises(ValueError, match="at most"):
         lightmap_draw_table(draws, layout)
+
+
+def integrate_plan(features: frozenset[str]):
+    from .test_lightmap_integrate import PIPELINE as INTEGRATE
+
+    doc = parse_pipeline(textwrap.dedent(INTEGRATE), "lightmap_integrate_test.yaml")
+    return compile_plan(doc, CompileOptions(
+        viewport=(32, 32), features=features,
+        settings={"scene_draws": 4, "lightmap_pages": 2, "lightmap_page_size": 64}))
+
+
+def test_integration_accumulates_in_temporal_page_images():
+    p = integrate_plan(frozenset({"lightmap_uvs", "ray_tracing"}))
+    assert [x.name for x in p.passes] == ["coverage", "gbuffer", "integrate"]
+    for name in ("lm_irradiance", "lm_sh_r", "lm_sh_g", "lm_sh_b", "lm_backface"):
+        r = p.resource(name)
+        assert (r.lifetime, r.format, r.width, r.layers) == ("temporal", "rgba32f", 64, 2)
+    assert p.pass_("integrate").kind == "ray_tracing"
+
+
+def test_integration_without_ray_tracing_says_why():
+    from himalaya.graph.errors import GraphErrors
+
+    with pytest.raises(GraphErrors, match=r"pass 'integrate' was culled \(requires "
+                       r"ray_tracing: the device has no ray-tracing support"):
+        integrate_plan(frozenset({"lightmap_uvs"}))

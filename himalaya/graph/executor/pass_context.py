@@ -217,8 +217,8 @@ class Recording:
         w, h = self.extent(slot)
         self.dispatch(-(-w // local[0]), -(-h // local[1]), 1)
 
-    def trace(self, pipeline: Any, width: int, height: int) -> None:
-        pipeline.trace(self._cmd, width, height)
+    def trace(self, pipeline: Any, width: int, height: int, depth: int = 1) -> None:
+        pipeline.trace(self._cmd, width, height, depth)
 
     def draw(self, vertex_count: int, instance_count: int = 1) -> None:
         vk.lib.vkCmdDraw(self._cmd, vertex_count, instance_count, 0, 0)

@@ -1,5 +1,6 @@
-"""The bake path's passes: lightmap texel coverage and the texel G-buffer (so far)."""
+"""The bake path's passes: lightmap texel coverage, the texel G-buffer and the
+path-traced integration of each texel's light."""
 
-from himalaya.passes.bake import lightmap_coverage, lightmap_gbuffer
+from himalaya.passes.bake import lightmap_coverage, lightmap_gbuffer, lightmap_integrate
 
-__all__ = ["lightmap_coverage", "lightmap_gbuffer"]
+__all__ = ["lightmap_coverage", "lightmap_gbuffer", "lightmap_integrate"]
