@@ -6,9 +6,9 @@ code with himalaya/scene/textures/ktx2.py; the expected values of every field co
 the spec's text and the Vulkan registry.
 
 The writer carries 2D textures only (one face, no array layers, no depth) in rgba8,
-rgba8_srgb, bc5, bc7 and bc7_srgb, so those are what is checked; it refuses the
-float formats (BC6H, RGBA16F and RGBA32F are not in it), and ``Ktx2Image`` has no way to
-say cubemap or array."""
+rgba8_srgb, bc5, bc7, bc7_srgb, rgba16f and rgba32f (the bake's HDR pages), so those are
+what is checked; it refuses other formats, and ``Ktx2Image`` has no way to say cubemap or
+array."""
 
 from __future__ import annotations
 
@@ -21,7 +21,7 @@ import pytest
 import texture2ddecoder
 
 from himalaya.scene.textures.compress import compress_level
-from himalaya.scene.textures.ktx2 import Ktx2Error, Ktx2Image, encode_ktx2
+from himalaya.scene.textures.ktx2 import Ktx2Error, Ktx2Image, decode_ktx2, encode_ktx2
 
 # --- what the specifications say ------------------------------------------------------
 
@@ -40,6 +40,10 @@ KHR_DF_FLAG_ALPHA_STRAIGHT = 0
 RED, GREEN, BLUE, ALPHA = 0, 1, 2, 15  # RGBSDA channel ids; BC5 red/green are 0/1
 BC7_COLOR = 0
 KHR_DF_SAMPLE_DATATYPE_LINEAR = 0x1  # qualifier bits, the top nibble of channelType's byte
+KHR_DF_SAMPLE_DATATYPE_SIGNED, KHR_DF_SAMPLE_DATATYPE_FLOAT = 0x4, 0x8
+# KDF 1.3 section 5.18 / libktx: a signed float sample's sampleLower and sampleUpper are
+# the IEEE 754 single-precision bits of -1.0 and 1.0
+FLOAT_MINUS_ONE, FLOAT_ONE = 0xBF800000, 0x3F800000
 
 
 @dataclass(frozen=True)
@@ -63,6 +67,7 @@ class SpecFormat:
     color_model: int
     transfer: int
     samples: tuple[Sample, ...]
+    type_size: int = 1  # KTX 2.0 typeSize: bytes of a channel; 1 for block formats
 
 
 def _rgba8_samples(alpha_qualifiers: int) -> tuple[Sample, ...]:
@@ -70,6 +75,12 @@ def _rgba8_samples(alpha_qualifiers: int) -> tuple[Sample, ...]:
         Sample(8 * i, 8, channel, alpha_qualifiers if channel == ALPHA else 0, 0, 255)
         for i, channel in enumerate((RED, GREEN, BLUE, ALPHA))
     )
+
+
+def _float_samples(bits: int) -> tuple[Sample, ...]:
+    q = KHR_DF_SAMPLE_DATATYPE_SIGNED | KHR_DF_SAMPLE_DATATYPE_FLOAT
+    return tuple(Sample(bits * i, bits, channel, q, FLOAT_MINUS_ONE, FLOAT_ONE)
+                 for i, channel in enumerate((RED, GREEN, BLUE, ALPHA)))
 
 
 _WHOLE_BLOCK = 0xFFFFFFFF  # sampleUpper of a block-compressed UNORM sample
@@ -89,6 +100,11 @@ SPEC: dict[str, SpecFormat] = {
                       (Sample(0, 128, BC7_COLOR, 0, 0, _WHOLE_BLOCK),)),
     "bc7_srgb": SpecFormat(146, 16, 4, 4, KHR_DF_MODEL_BC7, KHR_DF_TRANSFER_SRGB,
                            (Sample(0, 128, BC7_COLOR, 0, 0, _WHOLE_BLOCK),)),
+    # VK_FORMAT_R16G16B16A16_SFLOAT / R32G32B32A32_SFLOAT: four signed float channels
+    "rgba16f": SpecFormat(97, 8, 1, 1, KHR_DF_MODEL_RGBSDA, KHR_DF_TRANSFER_LINEAR,
+                          _float_samples(16), type_size=2),
+    "rgba32f": SpecFormat(109, 16, 1, 1, KHR_DF_MODEL_RGBSDA, KHR_DF_TRANSFER_LINEAR,
+                          _float_samples(32), type_size=4),
 }
 
 
@@ -331,7 +347,7 @@ def test_header_and_index(written: Written) -> None:
     spec = SPEC[written.fmt]
     assert header.identifier == KTX2_IDENTIFIER
     assert header.vk_format == spec.vk_format
-    assert header.type_size == 1  # "_BLOCK" formats and 8-bit components
+    assert header.type_size == spec.type_size
     assert (header.pixel_width, header.pixel_height) == (written.width, written.height)
     assert (header.pixel_depth, header.layer_count, header.face_count) == (0, 0, 1)  # 2D
     assert header.level_count == len(written.levels)
@@ -470,7 +486,7 @@ def _decode(fmt: str, data: bytes, width: int, height: int) -> np.ndarray:
     return bgra[:height, :width, [2, 1, 0, 3]]
 
 
-@pytest.mark.parametrize("fmt", sorted(SPEC))
+@pytest.mark.parametrize("fmt", sorted(_TOLERANCE))
 @pytest.mark.parametrize(("width", "height"), [(32, 32), (24, 10), (7, 3)])
 def test_levels_decode_to_their_source_pixels(fmt: str, width: int, height: int) -> None:
     count = _full_chain(width, height)
@@ -488,7 +504,26 @@ def test_levels_decode_to_their_source_pixels(fmt: str, width: int, height: int)
         assert error.max() <= worst, f"level {p} ({src.shape[1]}x{src.shape[0]}): {error.max()}"
 
 
-@pytest.mark.parametrize("fmt", ["rgba16f", "rgba32f"])
+@pytest.mark.parametrize(("fmt", "dtype"), [("rgba16f", "<f2"), ("rgba32f", "<f4")])
+def test_float_levels_hold_their_values(fmt: str, dtype: str) -> None:
+    """Texels in the spec's order (rows of RGBA, little-endian IEEE floats), HDR values,
+    negatives and zero included, read back bit for bit from where the index points."""
+    width, height = 13, 6
+    rng = np.random.default_rng(7)
+    sources = [(rng.standard_normal((max(1, height >> p), max(1, width >> p), 4)) * 1e3)
+               .astype(dtype) for p in range(_full_chain(width, height))]
+    blob = encode_ktx2(Ktx2Image(fmt, width, height, [s.tobytes() for s in sources],
+                                 dict(METADATA_SETS["lengths_0_to_7"])))
+    header = read_header(blob)
+    for p, level in enumerate(read_levels(blob, header)):
+        data = blob[level.byte_offset : level.byte_offset + level.byte_length]
+        got = np.frombuffer(data, dtype).reshape(sources[p].shape)
+        np.testing.assert_array_equal(got, sources[p])
+    # and the product's reader hands the same bytes back
+    assert decode_ktx2(blob).levels == [s.tobytes() for s in sources]
+
+
+@pytest.mark.parametrize("fmt", ["r32f", "rg16f"])
 def test_formats_it_cannot_describe_are_refused(fmt: str) -> None:
     with pytest.raises(Ktx2Error, match="not supported"):
         encode_ktx2(Ktx2Image(fmt, 4, 4, [bytes(4 * 4 * 16)], {}))

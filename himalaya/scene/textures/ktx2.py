@@ -3,7 +3,7 @@
 Written to the KTX 2.0 specification: identifier, header, index, level index (level 0
 first), a Khronos basic data format descriptor, key/value data sorted by key, then the
 level images from the smallest to the largest, each aligned to lcm(texel block size, 4).
-Only the formats the texture pipeline produces are known here; the reader rejects
+Only the formats the texture pipeline and the bake produce are known here; the reader rejects
 anything it cannot hand back exactly (other formats, arrays, cubemaps, 3D, or
 supercompressed files) with ``Ktx2Error``.
 """
@@ -26,6 +26,8 @@ VK_FORMATS: dict[str, int] = {
     "bc5": 141,  # VK_FORMAT_BC5_UNORM_BLOCK
     "bc7": 145,  # VK_FORMAT_BC7_UNORM_BLOCK
     "bc7_srgb": 146,  # VK_FORMAT_BC7_SRGB_BLOCK
+    "rgba16f": 97,  # VK_FORMAT_R16G16B16A16_SFLOAT (baked HDR: lightmap atlas pages)
+    "rgba32f": 109,  # VK_FORMAT_R32G32B32A32_SFLOAT
 }
 _BY_VK = {v: k for k, v in VK_FORMATS.items()}
 
@@ -35,6 +37,9 @@ _PRIMARIES_BT709 = 1
 _TRANSFER_LINEAR, _TRANSFER_SRGB = 1, 2
 _CHANNEL_ALPHA = 15
 _QUALIFIER_LINEAR = 0x10
+# signed floating-point samples; their bounds are the floats -1.0 and 1.0
+_QUALIFIER_SIGNED_FLOAT = 0x40 | 0x80
+_FLOAT_LOWER, _FLOAT_UPPER = 0xBF800000, 0x3F800000
 _DF_VERSION_1_3 = 2
 
 # (colour model, samples as (bit offset, bit length, channel id))
@@ -43,8 +48,15 @@ _LAYOUTS: dict[str, tuple[int, tuple[tuple[int, int, int], ...]]] = {
     "bc5": (_MODEL_BC5, ((0, 64, 0), (64, 64, 1))),
     "bc7": (_MODEL_BC7, ((0, 128, 0),)),
 }
+for _fmt, _bits in (("rgba16f", 16), ("rgba32f", 32)):
+    _LAYOUTS[_fmt] = (_MODEL_RGBSDA, tuple(
+        (i * _bits, _bits, channel) for i, channel in enumerate((0, 1, 2, _CHANNEL_ALPHA))))
 _LAYOUTS["rgba8_srgb"] = _LAYOUTS["rgba8"]
 _LAYOUTS["bc7_srgb"] = _LAYOUTS["bc7"]
+
+_FLOAT_FORMATS = ("rgba16f", "rgba32f")
+# typeSize: the size of a channel for uncompressed formats, 1 for block formats
+_TYPE_SIZE = {"rgba16f": 2, "rgba32f": 4}
 
 _HEADER = struct.Struct("<12s9I4I2Q")  # identifier, header, index
 _LEVEL = struct.Struct("<3Q")
@@ -74,11 +86,16 @@ def data_format_descriptor(fmt: str) -> bytes:
     out += struct.pack("<4B", model, _PRIMARIES_BT709, transfer, 0)  # straight alpha
     out += struct.pack("<4B", info.block - 1, info.block - 1, 0, 0)
     out += struct.pack("<8B", info.bytes_per_block, 0, 0, 0, 0, 0, 0, 0)
+    floats = fmt in _FLOAT_FORMATS
     for offset, bits, channel in samples:
         qualifiers = _QUALIFIER_LINEAR if info.srgb and channel == _CHANNEL_ALPHA else 0
-        # for block formats the sample spans the block; its bounds are the full range
-        upper = 0xFFFFFFFF if bits >= 32 else (1 << bits) - 1
-        out += struct.pack("<HBB4BII", offset, bits - 1, channel | qualifiers, 0, 0, 0, 0, 0, upper)
+        if floats:
+            qualifiers, lower, upper = _QUALIFIER_SIGNED_FLOAT, _FLOAT_LOWER, _FLOAT_UPPER
+        else:
+            # for block formats the sample spans the block; its bounds are the full range
+            lower, upper = 0, 0xFFFFFFFF if bits >= 32 else (1 << bits) - 1
+        out += struct.pack("<HBB4BII", offset, bits - 1, channel | qualifiers, 0, 0, 0, 0,
+                           lower, upper)
     return bytes(out)
 
 
@@ -126,7 +143,7 @@ def encode_ktx2(image: Ktx2Image) -> bytes:
     header = _HEADER.pack(
         IDENTIFIER,
         VK_FORMATS[fmt],
-        1,  # typeSize: 8-bit channels and block formats
+        _TYPE_SIZE.get(fmt, 1),
         image.width,
         image.height,
         0,  # pixelDepth: 2D
@@ -178,7 +195,7 @@ def decode_ktx2(data: bytes | memoryview) -> Ktx2Image:
     fmt = _BY_VK.get(vk_format)
     if fmt is None:
         raise Ktx2Error(f"KTX2: unsupported vkFormat {vk_format}")
-    if (type_size, depth, layers, faces, scheme) != (1, 0, 0, 1, 0):
+    if (type_size, depth, layers, faces, scheme) != (_TYPE_SIZE.get(fmt, 1), 0, 0, 1, 0):
         raise Ktx2Error(
             "KTX2: only 2D, non-array, single-face, unsupercompressed files are supported"
         )
