@@ -214,3 +214,37 @@ def test_independent_passes_share_one_level_and_one_batch():
     assert plan.levels == (("left", "right"), ("join",))
     assert {b.before for b in plan.barriers if b.level == 0} == {"left", "right"}
     assert {b.resource for b in plan.barriers if b.level == 1} == {"a", "b", "c"}
+
+
+def test_a_second_reader_in_another_stage_chains_after_the_first_barrier():
+    """A storage image written in compute, read in place (GENERAL, no transition) by a
+    ray-tracing pass and then by a compute pass: the first barrier makes the write
+    available and visible to ray tracing; the second, which only adds visibility for
+    compute, must wait for the ray-tracing stage, or it does not chain after the first
+    (sync validation reports the compute read as a hazard). Found by the lightmap bake."""
+    from himalaya.graph.slots import ImageSpec, storage_read, storage_write
+
+    from .fakes import REG, fake
+
+    if "rt_load" not in REG.names():
+        fake("rt_load", kind="ray_tracing")(
+            lambda p, s: [storage_read("src"), storage_write("out", ImageSpec("rgba16f"))])
+        fake("load_after")(
+            lambda p, s: [storage_read("src"), storage_read("dep"),
+                          storage_write("out", ImageSpec("rgba16f"))])
+    plan = compile_yaml("""
+        pipeline: chain
+        passes:
+          make: {type: gen, writes: {out: x}}
+          trace: {type: rt_load, reads: {src: x}, writes: {out: y}}
+          after: {type: load_after, reads: {src: x, dep: y}, writes: {out: z}}
+        outputs: [z]
+    """)
+    x = [(b.before, b.src_stage, b.dst_stage, b.src_access, b.dst_access)
+         for b in plan.barriers if b.resource == "x" and b.level > 0]
+    assert x == [
+        ("trace", "COMPUTE_SHADER", "RAY_TRACING_SHADER_KHR", "SHADER_STORAGE_WRITE",
+         "SHADER_STORAGE_READ"),
+        ("after", "COMPUTE_SHADER|RAY_TRACING_SHADER_KHR", "COMPUTE_SHADER", "NONE",
+         "SHADER_STORAGE_READ"),
+    ]

@@ -283,12 +283,15 @@ def _walk(
             continue
         needed = {(st, ac) for st in a.stages for ac in a.reads}
         if s.write_stages and not needed <= s.visible:
+            # Once an earlier barrier has made the write available (write_access empty),
+            # a later one only makes it visible to more stages; it must then wait for
+            # the stages that barrier released to, or it would not chain after it.
+            chained = s.write_stages if s.write_access else s.write_stages | s.read_stages
             out.append(Barrier(t.level, t.queue, t.before, name, t.history,
-                               _names(s.write_stages), _names(a.stages), _names(s.write_access),
+                               _names(chained), _names(a.stages), _names(s.write_access),
                                _names(a.accesses), s.layout, a.layout))
             s.visible |= needed
-            # The write is available now; later barriers chain through these stages and
-            # need not flush it again.
+            # The write is available now: later barriers need not flush it again.
             s.write_access = frozenset()
         s.read_stages = s.read_stages | a.stages
         s.level = t.level
