@@ -29,7 +29,13 @@ def parse_set(text: str) -> tuple[str, str, str]:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from himalaya.app import bench_command, graph_command, render_command, view_command
+    from himalaya.app import (
+        bake_command,
+        bench_command,
+        graph_command,
+        render_command,
+        view_command,
+    )
     from himalaya.app.parity import command as parity_command
 
     parser = argparse.ArgumentParser(prog="himalaya", description=__doc__)
@@ -40,6 +46,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench_command.add_parser(sub)
     view_command.add_parser(sub)
     parity_command.add_parser(sub)
+    bake_command.add_parser(sub)
     return parser
 
 

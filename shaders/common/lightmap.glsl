@@ -1,11 +1,10 @@
 // What the lightmap passes share: the lightmapped-draw table (LIGHTMAP_DRAW of
 // himalaya/scene/gpu/layout.py), the coverage key a texel keeps, and triangle fetch in
 // page-texel space. Include after rt_scene.glsl and scene.glsl.
-//
-// LM_ARRAY is defined when the lightmap has more than one page: the images are then 2D
-// arrays (one layer a page), otherwise plain 2D images.
 #ifndef HIMALAYA_LIGHTMAP_GLSL
 #define HIMALAYA_LIGHTMAP_GLSL
+
+#include "lightmap_pages.glsl"
 
 struct LightmapDraw {
     uint draw;            // index into draws[]
@@ -18,12 +17,6 @@ struct LightmapDraw {
 layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer LightmapDraws {
     LightmapDraw rows[];
 };
-
-#ifdef LM_ARRAY
-#define LM_TEXEL(p, page) ivec3(p, page)
-#else
-#define LM_TEXEL(p, page) (p)
-#endif
 
 // A covered texel keeps max(key) over the triangles touching it: texels whose centre a
 // triangle holds win (bit 31), then the triangle nearest the centre (7 bits of

@@ -98,3 +98,20 @@ def test_integration_without_ray_tracing_says_why():
     with pytest.raises(GraphErrors, match=r"pass 'integrate' was culled \(requires "
                        r"ray_tracing: the device has no ray-tracing support"):
         integrate_plan(frozenset({"lightmap_uvs"}))
+
+
+def test_the_shipped_bake_pipeline():
+    from pathlib import Path
+
+    bake = Path(__file__).resolve().parents[2] / "pipelines" / "bake.yaml"
+    p = compile_plan(bake, CompileOptions(
+        viewport=(16, 16), features=frozenset({"lightmap_uvs", "ray_tracing"}),
+        settings={"scene_draws": 4, "lightmap_pages": 1, "lightmap_page_size": 256}))
+    assert [x.name for x in p.passes] == ["coverage", "gbuffer", "integrate", "dilate"]
+    assert [x.level for x in p.passes] == [0, 1, 2, 3]
+    assert p.outputs[:4] == ("lightmap_irradiance", "lightmap_sh_r", "lightmap_sh_g",
+                             "lightmap_sh_b")
+    # the dilated pages are made afresh from the accumulation every iteration
+    assert p.resource("lightmap_irradiance").lifetime != "temporal"
+    assert p.resource("lm_irradiance").lifetime == "temporal"
+    assert p.resource("lightmap_irradiance").width == 256

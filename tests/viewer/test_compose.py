@@ -24,7 +24,7 @@ from himalaya.graph.state import CompileOptions
 ROOT = Path(__file__).resolve().parents[2] / "pipelines"
 PIPELINES = sorted(ROOT.rglob("*.yaml"))
 FEATURES = frozenset({"directional_light", "punctual_lights", "alpha_mask", "alpha_blend",
-                      "environment", "ray_tracing"})
+                      "environment", "ray_tracing", "lightmap_uvs"})
 
 
 def options(async_compute: bool, doc=None) -> CompileOptions:
@@ -35,7 +35,7 @@ def options(async_compute: bool, doc=None) -> CompileOptions:
     stored = {n: StoredImage(ImageSpec("rgba32f", Size.absolute(64, 32)), "test")
               for n in (doc.spec.imports if doc is not None else [])}
     return CompileOptions(viewport=(96, 64), features=FEATURES, present=True,
-                          async_compute=async_compute, settings={"scene_draws": 10},
+                          async_compute=async_compute, settings={"scene_draws": 10, "lightmap_page_size": 64},
                           stored=stored)
 
 

@@ -1,6 +1,11 @@
 """The bake path's passes: lightmap texel coverage, the texel G-buffer and the
-path-traced integration of each texel's light."""
+path-traced integration of each texel's light, its dilation into the gutters."""
 
-from himalaya.passes.bake import lightmap_coverage, lightmap_gbuffer, lightmap_integrate
+from himalaya.passes.bake import (
+    lightmap_coverage,
+    lightmap_dilate,
+    lightmap_gbuffer,
+    lightmap_integrate,
+)
 
-__all__ = ["lightmap_coverage", "lightmap_gbuffer", "lightmap_integrate"]
+__all__ = ["lightmap_coverage", "lightmap_dilate", "lightmap_gbuffer", "lightmap_integrate"]

@@ -1,0 +1,145 @@
+"""`himalaya bake`: a static scene's lightmaps, path-traced on the GPU through
+pipelines/bake.yaml as a job, written as KTX2 atlas pages and a manifest."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from himalaya.app.errors import UsageError
+
+BAKE_PIPELINE = Path(__file__).resolve().parents[2] / "pipelines" / "bake.yaml"
+# what is read back after the last sample: graph resource -> image name in the bake
+READ = {"lightmap_irradiance": "irradiance", "lightmap_sh_r": "sh_r", "lightmap_sh_g": "sh_g",
+        "lightmap_sh_b": "sh_b", "lm_backface": "backface"}
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("bake", help="bake the scene's lightmaps (path-traced) into KTX2 "
+                                    "atlas pages and a manifest")
+    p.add_argument("scene", nargs="?", help="glTF scene (.gltf/.glb); default: built-in scene")
+    p.add_argument("--pipeline", default=str(BAKE_PIPELINE), help="bake pipeline YAML file")
+    p.add_argument("--spp", type=int, default=64, help="samples per texel (default 64)")
+    p.add_argument("--texel-density", type=float, default=16.0,
+                   help="lightmap texels per metre (default 16)")
+    p.add_argument("--padding", type=int, default=2, help="texels between charts (default 2)")
+    p.add_argument("--page-size", type=int, default=1024,
+                   help="atlas page width and height in texels (default 1024)")
+    p.add_argument("--env", default="sky",
+                   help="environment: an equirect .hdr, 'sky' (procedural daylight) or 'none'")
+    p.add_argument("--format", choices=("rgba16f", "rgba32f"), default="rgba16f",
+                   help="texel format of the pages (rgba16f is raised to rgba32f for a page "
+                        "past half-float range)")
+    p.add_argument("--out", help="output folder (default: the cache, "
+                                 "$XDG_CACHE_HOME/himalaya/bake/<scene content hash>)")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from pydantic import ValidationError
+
+    from himalaya.app.renderer import Renderer, load_scene
+    from himalaya.scene.bake_store import default_bake_dir
+    from himalaya.scene.content_hash import scene_content_hash
+    from himalaya.scene.lightmap.layout import prepare_lightmap_uvs
+    from himalaya.scene.lightmap.params import LightmapUVParams
+
+    if args.spp < 1:
+        raise UsageError("--spp must be at least 1")
+    try:
+        uv_params = LightmapUVParams(texel_density=args.texel_density, padding=args.padding,
+                                     page_size=args.page_size)
+    except ValidationError as e:
+        first = e.errors()[0]
+        raise UsageError(f"--{str(first['loc'][0]).replace('_', '-')}: {first['msg']}") from None
+    scene = load_scene(args.scene)
+    scene_hash = scene_content_hash(scene)
+    prepared = prepare_lightmap_uvs(scene, uv_params).scene
+    layout = prepared.lightmap
+    assert layout is not None
+    if layout.pages == 0:
+        raise UsageError(f"{args.scene or 'the built-in scene'}: no instance has surface "
+                         "area to lay lightmap texels on")
+    out = Path(args.out) if args.out else default_bake_dir(scene_hash)
+    env = None if args.env == "none" else args.env
+    if env is None and "emissive" not in scene.features():
+        print("note: the scene has no environment and no emissive surfaces, so the "
+              "lightmaps are black (the sun and punctual lights are lit in real time; "
+              "only their bounces are baked)")
+    with Renderer(prepared, args.pipeline, size=(64, 64), env=env) as r:
+        started = time.perf_counter()
+        _run_job(r, args.spp, layout)
+        seconds = time.perf_counter() - started
+        pages = [{key: r.executor.readback(resource, layer=page)
+                  for resource, key in READ.items()} for page in range(layout.pages)]
+        device = r.ctx.caps.device_name
+        max_bounces = int(r.executor.pass_params("integrate").max_bounces)
+        radius = int(r.executor.pass_params("dilate").radius)
+    manifest = _manifest(args, scene_hash, layout, pages, seconds, device, max_bounces,
+                         radius)
+    from himalaya.scene.bake_store import write_bake
+
+    write_bake(out, manifest, pages)
+    valid = sum(p.valid_texels for p in manifest.pages)
+    print(f"wrote {out}: {layout.pages} page(s) of {args.page_size}², {valid} texels, "
+          f"{args.spp} samples per texel in {seconds:.1f} s")
+    return 0
+
+
+def _run_job(r: Any, spp: int, layout: Any) -> None:
+    from tqdm import tqdm
+
+    from himalaya.graph.executor import Job
+
+    texels = sum(p.width * p.height for p in layout.placements if p is not None)
+    run = r.executor.start(Job(spp, name="bake"))
+    with tqdm(total=spp, desc="bake", unit="spp", disable=not sys.stderr.isatty(),
+              leave=False) as bar:
+        try:
+            while run.step():
+                bar.update(1)
+                rate = run.rate()
+                if rate is not None:
+                    bar.set_postfix_str(f"{rate * texels / 1e6:.2f} Mtexel·samples/s")
+            bar.update(spp - bar.n)
+            run.finish()
+        except BaseException:
+            run.cancel()
+            raise
+
+
+def _manifest(args: argparse.Namespace, scene_hash: str, layout: Any,
+              pages: list[dict[str, np.ndarray]], seconds: float, device: str,
+              max_bounces: int, radius: int) -> Any:
+    from himalaya.scene.bake_store import (
+        BakeManifest,
+        BakeSettings,
+        PageRecord,
+        PlacementRecord,
+        page_files,
+        page_format,
+    )
+
+    records = []
+    for index, images in enumerate(pages):
+        backface = images.pop("backface")
+        valid = backface[..., 1] > 0.5
+        covered = valid | (backface[..., 0] > 0.0)
+        records.append(PageRecord(index=index, files=page_files(index),
+                                  format=page_format(images, args.format),
+                                  covered_texels=int(covered.sum()),
+                                  valid_texels=int(valid.sum())))
+    placements = [None if p is None else PlacementRecord(
+        instance=p.instance, page=p.page, x=p.x, y=p.y, width=p.width, height=p.height)
+        for p in layout.placements]
+    settings = BakeSettings(spp=args.spp, texel_density=args.texel_density,
+                            padding=args.padding, page_size=args.page_size,
+                            max_bounces=max_bounces, dilate_radius=radius)
+    return BakeManifest(scene_hash=scene_hash, scene=str(args.scene or "builtin:default"),
+                        settings=settings, samples=args.spp, seconds=round(seconds, 3),
+                        device=device, pages=records, placements=placements)

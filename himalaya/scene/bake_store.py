@@ -1,0 +1,186 @@
+"""A bake on disk: ``manifest.json`` and the lightmap atlas pages as KTX2, one folder.
+
+Per page ``p``: ``page<p>_irradiance.ktx2`` (rgb irradiance in W/m²; a: samples of the
+texel's own, 0 where dilation filled it) and ``page<p>_sh_r/_sh_g/_sh_b.ktx2`` (per colour,
+the L1 spherical harmonics of the incident radiance over the texel's hemisphere: xyz the
+l = 1 coefficients in x, y, z order, w the l = 0 one). RGBA16F unless a page holds values
+past half-float range (then RGBA32F, which the manifest names). The folder is written
+beside its final place and renamed over it, so a reader sees an old whole bake, a new
+whole one, or none; a folder that fails any check (manifest, version, scene hash, files,
+sizes) is reported and ignored, never half used.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, ValidationError
+
+from himalaya.rhi.cache_files import cache_root
+from himalaya.scene.textures.ktx2 import Ktx2Error, Ktx2Image, encode_ktx2, read_ktx2
+
+log = logging.getLogger("himalaya.bake")
+
+FORMAT_VERSION = 1
+LIGHT_IMAGES = ("irradiance", "sh_r", "sh_g", "sh_b")
+HALF_MAX = 65504.0
+MANIFEST = "manifest.json"
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class BakeSettings(_Model):
+    spp: int  # samples per texel
+    texel_density: float  # texels per metre
+    padding: int  # texels
+    page_size: int  # texels
+    max_bounces: int
+    dilate_radius: int  # texels
+
+
+class PageRecord(_Model):
+    index: int
+    files: dict[str, str]  # image name -> file in the folder
+    format: str  # rgba16f or rgba32f
+    covered_texels: int  # texels some triangle covers
+    valid_texels: int  # of those, the ones not inside geometry
+
+
+class PlacementRecord(_Model):
+    instance: int
+    page: int
+    x: int
+    y: int
+    width: int
+    height: int
+
+
+class BakeManifest(_Model):
+    format_version: int = FORMAT_VERSION
+    scene_hash: str
+    scene: str  # where it came from, for people
+    settings: BakeSettings
+    samples: int
+    seconds: float
+    device: str
+    pages: list[PageRecord]
+    placements: list[PlacementRecord | None]  # per instance of the scene
+
+
+def default_bake_dir(scene_hash: str) -> Path:
+    return cache_root("bake") / scene_hash
+
+
+def page_files(index: int) -> dict[str, str]:
+    return {name: f"page{index}_{name}.ktx2" for name in LIGHT_IMAGES}
+
+
+def _ktx2(image: np.ndarray, fmt: str) -> bytes:
+    h, w = image.shape[:2]
+    dtype = np.float16 if fmt == "rgba16f" else np.float32
+    data = np.ascontiguousarray(image.astype(dtype)).tobytes()
+    return encode_ktx2(Ktx2Image(fmt, w, h, [data], {"KTXwriter": b"himalaya bake\0"}))
+
+
+def page_format(images: dict[str, np.ndarray], wanted: str) -> str:
+    """``wanted``, or rgba32f where rgba16f would clip a value."""
+    if wanted == "rgba16f" and max(float(np.abs(a).max(initial=0.0))
+                                   for a in images.values()) > HALF_MAX:
+        return "rgba32f"
+    return wanted
+
+
+def write_bake(folder: Path, manifest: BakeManifest,
+               pages: list[dict[str, np.ndarray]]) -> None:
+    """Write the folder whole: files into a sibling, then renamed into place."""
+    folder = Path(folder)
+    folder.parent.mkdir(parents=True, exist_ok=True)
+    staging = folder.parent / f".{folder.name}.tmp-{os.getpid()}"
+    shutil.rmtree(staging, ignore_errors=True)
+    staging.mkdir()
+    try:
+        for record, images in zip(manifest.pages, pages, strict=True):
+            for name, file in record.files.items():
+                _write_file(staging / file, _ktx2(images[name], record.format))
+        _write_file(staging / MANIFEST, manifest.model_dump_json(indent=1).encode())
+        old = folder.parent / f".{folder.name}.old-{os.getpid()}"
+        if folder.exists():
+            os.replace(folder, old)
+        os.replace(staging, folder)
+        shutil.rmtree(old, ignore_errors=True)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+
+
+def _write_file(path: Path, data: bytes) -> None:
+    with open(path, "wb") as f:
+        f.write(data)
+        f.flush()
+        os.fsync(f.fileno())
+
+
+@dataclass(frozen=True)
+class LoadedBake:
+    folder: Path
+    manifest: BakeManifest
+    pages: list[dict[str, np.ndarray]]  # float32 (page_size, page_size, 4) per image
+
+
+def load_bake(folder: Path, scene_hash: str) -> LoadedBake | None:
+    """The bake in ``folder`` if it is whole and of this scene; otherwise None, with a
+    warning that says why (missing, damaged, another version, stale)."""
+    folder = Path(folder)
+    try:
+        text = (folder / MANIFEST).read_text()
+    except FileNotFoundError:
+        return None  # no bake: not worth a warning
+    except OSError as e:
+        return _ignored(folder, f"cannot read {MANIFEST} ({e})")
+    try:
+        raw = json.loads(text)
+    except json.JSONDecodeError as e:
+        return _ignored(folder, f"{MANIFEST} is not JSON ({e})")
+    if not isinstance(raw, dict) or raw.get("format_version") != FORMAT_VERSION:
+        version = raw.get("format_version") if isinstance(raw, dict) else None
+        return _ignored(folder, f"format version {version!r}, this himalaya reads "
+                        f"{FORMAT_VERSION}")
+    try:
+        manifest = BakeManifest.model_validate(raw)
+    except ValidationError as e:
+        return _ignored(folder, f"{MANIFEST} is damaged ({e.errors()[0]['msg']} at "
+                        f"{'.'.join(map(str, e.errors()[0]['loc']))})")
+    if manifest.scene_hash != scene_hash:
+        return _ignored(folder, "it was baked from another version of the scene (stale)")
+    size = manifest.settings.page_size
+    pages = []
+    for record in manifest.pages:
+        images = {}
+        for name in LIGHT_IMAGES:
+            file = record.files.get(name)
+            if file is None:
+                return _ignored(folder, f"page {record.index} has no {name} file")
+            try:
+                ktx = read_ktx2(folder / file)
+            except (OSError, Ktx2Error) as e:
+                return _ignored(folder, f"{file}: {e}")
+            if (ktx.format, ktx.width, ktx.height) != (record.format, size, size):
+                return _ignored(folder, f"{file} is {ktx.format} {ktx.width}x{ktx.height}, "
+                                f"the manifest says {record.format} {size}x{size}")
+            dtype = np.float16 if ktx.format == "rgba16f" else np.float32
+            images[name] = np.frombuffer(ktx.levels[0], dtype).reshape(size, size, 4).astype(
+                np.float32)
+        pages.append(images)
+    return LoadedBake(folder=folder, manifest=manifest, pages=pages)
+
+
+def _ignored(folder: Path, why: str) -> None:
+    log.warning("bake in %s ignored: %s; run himalaya bake again", folder, why)
+    return None

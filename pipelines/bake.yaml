@@ -1,0 +1,34 @@
+# The bake of a static scene's lightmaps, as a job: one iteration a sample per texel.
+# The application (himalaya bake) prepares the lightmap UVs and the atlas layout first
+# (himalaya.scene.lightmap), which gives the scene the feature lightmap_uvs and the
+# settings lightmap_pages and lightmap_page_size. Then, per iteration: every lightmapped
+# triangle's conservative texel coverage, the texel G-buffer, one path-traced sample per
+# texel accumulated into the history, and the dilation of what has accumulated into the
+# gutters, which the application reads after the last iteration.
+pipeline: bake
+description: Lightmap atlas pages of a static scene, path-traced on the GPU.
+passes:
+  coverage:
+    type: lightmap_coverage
+    writes: {coverage: lm_coverage}
+  gbuffer:
+    type: lightmap_gbuffer
+    reads: {coverage: lm_coverage}
+    writes: {position: lm_position, normal: lm_normal, geometric_normal: lm_geometric,
+             tangent: lm_tangent, albedo: lm_albedo}
+  integrate:
+    type: lightmap_integrate
+    reads: {position: lm_position, normal: lm_normal, geometric_normal: lm_geometric,
+            irradiance_history: lm_irradiance.history, sh_r_history: lm_sh_r.history,
+            sh_g_history: lm_sh_g.history, sh_b_history: lm_sh_b.history,
+            backface_history: lm_backface.history}
+    writes: {irradiance: lm_irradiance, sh_r: lm_sh_r, sh_g: lm_sh_g, sh_b: lm_sh_b,
+             backface: lm_backface}
+  dilate:
+    type: lightmap_dilate
+    reads: {position: lm_position, backface: lm_backface, irradiance: lm_irradiance,
+            sh_r: lm_sh_r, sh_g: lm_sh_g, sh_b: lm_sh_b}
+    writes: {irradiance_out: lightmap_irradiance, sh_r_out: lightmap_sh_r,
+             sh_g_out: lightmap_sh_g, sh_b_out: lightmap_sh_b}
+outputs: [lightmap_irradiance, lightmap_sh_r, lightmap_sh_g, lightmap_sh_b, lm_albedo,
+          lm_tangent, lm_backface]

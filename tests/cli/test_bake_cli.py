@@ -1,0 +1,118 @@
+"""`himalaya bake` as a user runs it: atlas pages and a manifest in the output folder, the
+gutters filled, the folder replaced whole, and a damaged or stale bake reported and
+ignored when it is read back."""
+
+from __future__ import annotations
+
+import json
+import logging
+
+import numpy as np
+import pytest
+
+from himalaya.app.cli import main
+from himalaya.scene.bake_store import LIGHT_IMAGES, load_bake
+from himalaya.scene.content_hash import scene_content_hash
+from himalaya.scene.default_scene import default_scene
+
+from .test_cli import shared_ctx  # noqa: F401  (fixture)
+
+pytestmark = pytest.mark.gpu
+ARGS = ("--spp", "2", "--texel-density", "2", "--page-size", "128")
+
+
+@pytest.fixture(scope="module")
+def default_hash() -> str:
+    return scene_content_hash(default_scene())
+
+
+def bake(capsys, out, *extra: str) -> tuple[int, str, str]:
+    code = main(["bake", *ARGS, "--out", str(out), *extra])
+    o, e = capsys.readouterr()
+    return code, o, e
+
+
+def test_bake_writes_pages_and_a_manifest(shared_ctx, capsys, tmp_path, default_hash):  # noqa: F811
+    out = tmp_path / "bake"
+    code, stdout, _ = bake(capsys, out)
+    assert code == 0 and f"wrote {out}" in stdout
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["scene_hash"] == default_hash
+    assert manifest["settings"]["spp"] == 2 and manifest["samples"] == 2
+    assert manifest["settings"]["page_size"] == 128
+    assert manifest["device"] and manifest["seconds"] > 0
+    pages = manifest["pages"]
+    assert len(pages) >= 1 and all(p["valid_texels"] > 0 for p in pages)
+    assert len(manifest["placements"]) == len(default_scene().instances)
+    assert sorted(f.name for f in out.iterdir()) == sorted(
+        ["manifest.json", *(f for p in pages for f in p["files"].values())])
+    loaded = load_bake(out, default_hash)
+    assert loaded is not None
+    for images in loaded.pages:
+        for name in LIGHT_IMAGES:
+            assert np.isfinite(images[name]).all(), name
+        e = images["irradiance"]
+        lit = (e[..., 3] > 0) & (e[..., :3].max(axis=-1) > 0)  # own samples, not black
+        assert lit.any()
+        # every texel without samples of its own next to a lit one was filled by the
+        # dilation (from lit texels, so not black): no black gutter at a chart's edge
+        near_lit = np.zeros_like(lit)
+        for dy in (-1, 0, 1):
+            for dx in (-1, 0, 1):
+                near_lit |= np.roll(np.roll(lit, dy, axis=0), dx, axis=1)
+        rim = near_lit & (e[..., 3] == 0)
+        assert rim.any() and (e[rim][:, :3].max(axis=1) > 0).all()
+    # baking again replaces the folder whole, leaving nothing beside it
+    assert bake(capsys, out)[0] == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bake"]
+
+
+def test_a_damaged_or_stale_bake_is_ignored_with_a_reason(shared_ctx, capsys, tmp_path,  # noqa: F811
+                                                          default_hash, caplog):
+    out = tmp_path / "bake"
+    assert bake(capsys, out)[0] == 0
+    with caplog.at_level(logging.WARNING, logger="himalaya.bake"):
+        assert load_bake(out, "0" * 64) is None
+    assert "stale" in caplog.text
+    caplog.clear()
+    page = out / "page0_sh_g.ktx2"
+    page.write_bytes(page.read_bytes()[:100])
+    with caplog.at_level(logging.WARNING, logger="himalaya.bake"):
+        assert load_bake(out, default_hash) is None
+    assert "page0_sh_g.ktx2" in caplog.text
+    caplog.clear()
+    (out / "manifest.json").write_text('{"format_version": 1, "scene_hash": 3}')
+    with caplog.at_level(logging.WARNING, logger="himalaya.bake"):
+        assert load_bake(out, default_hash) is None
+    assert "damaged" in caplog.text
+    assert load_bake(tmp_path / "nothing_here", default_hash) is None  # no bake: no warning
+
+
+def test_a_scene_without_light_to_bake_still_bakes_and_says_so(shared_ctx, capsys, tmp_path):  # noqa: F811
+    out = tmp_path / "dark"
+    code, stdout, _ = bake(capsys, out, "--env", "none")
+    assert code == 0
+    assert "no environment and no emissive surfaces" in stdout
+    loaded = load_bake(out, scene_content_hash(default_scene()))
+    assert loaded is not None
+    # only the sun's bounces: the floor's light bounced off the blocks and spheres
+    assert all(np.isfinite(p["irradiance"]).all() for p in loaded.pages)
+
+
+def test_a_scene_without_surface_area_is_refused(shared_ctx, capsys, tmp_path):  # noqa: F811
+    from tests.scene.gltf_builder import QUAD_INDICES, GltfBuilder
+
+    b = GltfBuilder()
+    flat = np.zeros((4, 3), np.float32)  # every corner in one point
+    b.node(mesh=b.mesh({"POSITION": b.accessor(flat)}, b.accessor(QUAD_INDICES)))
+    path = b.write(tmp_path / "point")
+    code = main(["bake", str(path), *ARGS, "--out", str(tmp_path / "none")])
+    _, err = capsys.readouterr()
+    assert code == 2 and "no instance has surface area" in err
+    assert not (tmp_path / "none").exists()
+
+
+def test_bad_knobs_are_refused_naming_the_flag(capsys, tmp_path):
+    code = main(["bake", "--texel-density", "0", "--out", str(tmp_path / "x")])
+    _, err = capsys.readouterr()
+    assert code == 2 and "--texel-density" in err
