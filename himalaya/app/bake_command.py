@@ -74,6 +74,7 @@ def run(args: argparse.Namespace) -> int:
     with Renderer(prepared, args.pipeline, size=(64, 64), env=env) as r:
         started = time.perf_counter()
         _run_job(r, args.spp, layout)
+        r.executor.wait_idle()  # the time to the last sample done, not submitted
         seconds = time.perf_counter() - started
         pages = [{key: r.executor.readback(resource, layer=page)
                   for resource, key in READ.items()} for page in range(layout.pages)]
@@ -141,5 +142,5 @@ def _manifest(args: argparse.Namespace, scene_hash: str, layout: Any,
                             padding=args.padding, page_size=args.page_size,
                             max_bounces=max_bounces, dilate_radius=radius)
     return BakeManifest(scene_hash=scene_hash, scene=str(args.scene or "builtin:default"),
-                        settings=settings, samples=args.spp, seconds=round(seconds, 3),
+                        settings=settings, samples=args.spp, seconds=round(seconds, 6),
                         device=device, pages=records, placements=placements)
