@@ -7,6 +7,9 @@
 # gutters, which the application reads after the last iteration.
 pipeline: bake
 description: Lightmap atlas pages of a static scene, path-traced on the GPU.
+# the lightmap UV knobs (himalaya.scene.lightmap.params.LightmapUVParams): texels per
+# metre on a mesh's largest instance, texels between charts, the pages' size in texels
+settings: {lightmap_texel_density: 16.0, lightmap_padding: 2, lightmap_page_size: 1024}
 passes:
   coverage:
     type: lightmap_coverage

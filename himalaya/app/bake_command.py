@@ -25,11 +25,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("scene", nargs="?", help="glTF scene (.gltf/.glb); default: built-in scene")
     p.add_argument("--pipeline", default=str(BAKE_PIPELINE), help="bake pipeline YAML file")
     p.add_argument("--spp", type=int, default=64, help="samples per texel (default 64)")
-    p.add_argument("--texel-density", type=float, default=16.0,
-                   help="lightmap texels per metre (default 16)")
-    p.add_argument("--padding", type=int, default=2, help="texels between charts (default 2)")
-    p.add_argument("--page-size", type=int, default=1024,
-                   help="atlas page width and height in texels (default 1024)")
+    p.add_argument("--texel-density", type=float, default=None,
+                   help="lightmap texels per metre (default: the pipeline's setting "
+                        "lightmap_texel_density, 16)")
+    p.add_argument("--padding", type=int, default=None,
+                   help="texels between charts (default: lightmap_padding, 2)")
+    p.add_argument("--page-size", type=int, default=None,
+                   help="atlas page width and height in texels (default: "
+                        "lightmap_page_size, 1024)")
     p.add_argument("--env", default="sky",
                    help="environment: an equirect .hdr, 'sky' (procedural daylight) or 'none'")
     p.add_argument("--format", choices=("rgba16f", "rgba32f"), default="rgba16f",
@@ -41,22 +44,20 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from pydantic import ValidationError
-
-    from himalaya.app.renderer import Renderer, load_scene
+    from himalaya.app.renderer import Renderer, lightmap_uv_params, load_scene
     from himalaya.scene.bake_store import default_bake_dir
     from himalaya.scene.content_hash import scene_content_hash
     from himalaya.scene.lightmap.layout import prepare_lightmap_uvs
-    from himalaya.scene.lightmap.params import LightmapUVParams
 
     if args.spp < 1:
         raise UsageError("--spp must be at least 1")
-    try:
-        uv_params = LightmapUVParams(texel_density=args.texel_density, padding=args.padding,
-                                     page_size=args.page_size)
-    except ValidationError as e:
-        first = e.errors()[0]
-        raise UsageError(f"--{str(first['loc'][0]).replace('_', '-')}: {first['msg']}") from None
+    flags = {"lightmap_texel_density": args.texel_density, "lightmap_padding": args.padding,
+             "lightmap_page_size": args.page_size}
+    uv_params = lightmap_uv_params(args.pipeline, flags,
+                                   name_of=lambda knob: "--" + knob.replace("_", "-"))
+    if uv_params is None:
+        raise UsageError(f"{args.pipeline}: no pass of it places lightmap texels (it is not "
+                         "a bake pipeline)")
     scene = load_scene(args.scene)
     scene_hash = scene_content_hash(scene)
     prepared = prepare_lightmap_uvs(scene, uv_params).scene
@@ -81,13 +82,13 @@ def run(args: argparse.Namespace) -> int:
         device = r.ctx.caps.device_name
         max_bounces = int(r.executor.pass_params("integrate").max_bounces)
         radius = int(r.executor.pass_params("dilate").radius)
-    manifest = _manifest(args, scene_hash, layout, pages, seconds, device, max_bounces,
-                         radius)
+    manifest = _manifest(args, uv_params, scene_hash, layout, pages, seconds, device,
+                         max_bounces, radius)
     from himalaya.scene.bake_store import write_bake
 
     write_bake(out, manifest, pages)
     valid = sum(p.valid_texels for p in manifest.pages)
-    print(f"wrote {out}: {layout.pages} page(s) of {args.page_size}², {valid} texels, "
+    print(f"wrote {out}: {layout.pages} page(s) of {layout.page_size}², {valid} texels, "
           f"{args.spp} samples per texel in {seconds:.1f} s")
     return 0
 
@@ -114,7 +115,7 @@ def _run_job(r: Any, spp: int, layout: Any) -> None:
             raise
 
 
-def _manifest(args: argparse.Namespace, scene_hash: str, layout: Any,
+def _manifest(args: argparse.Namespace, uv: Any, scene_hash: str, layout: Any,
               pages: list[dict[str, np.ndarray]], seconds: float, device: str,
               max_bounces: int, radius: int) -> Any:
     from himalaya.scene.bake_store import (
@@ -138,8 +139,8 @@ def _manifest(args: argparse.Namespace, scene_hash: str, layout: Any,
     placements = [None if p is None else PlacementRecord(
         instance=p.instance, page=p.page, x=p.x, y=p.y, width=p.width, height=p.height)
         for p in layout.placements]
-    settings = BakeSettings(spp=args.spp, texel_density=args.texel_density,
-                            padding=args.padding, page_size=args.page_size,
+    settings = BakeSettings(spp=args.spp, texel_density=uv.texel_density,
+                            padding=uv.padding, page_size=uv.page_size,
                             max_bounces=max_bounces, dilate_radius=radius)
     return BakeManifest(scene_hash=scene_hash, scene=str(args.scene or "builtin:default"),
                         settings=settings, samples=args.spp, seconds=round(seconds, 6),

@@ -72,7 +72,9 @@ class Renderer:
         from himalaya.scene.gpu.gpu_scene import GpuScene
         from himalaya.scene.gpu.textures import SceneTextures
 
-        self.scene = load_scene(scene)
+        cli_settings = dict((overrides or {}).get("settings", {}))  # --set settings.X=V
+        self.scene = _with_lightmap_uvs(load_scene(scene), pipeline,
+                                        {**cli_settings, **(settings or {})})
         self._stack = contextlib.ExitStack()
         self.ctx = ctx if ctx is not None else self._stack.enter_context(open_context())
         self.size = size
@@ -354,3 +356,53 @@ class Renderer:
             self.gpu_scene.destroy()
             self.gpu_scene = None  # type: ignore[assignment]
         self._textures.destroy()
+
+
+
+def lightmap_uv_params(pipeline: str | Path, settings: dict[str, Any] | None,
+                       name_of: Callable[[str], str] | None = None) -> Any:
+    """The lightmap UV knobs (LightmapUVParams) when the pipeline has passes that place
+    lightmap texels (pipelines/bake.yaml), else None: the settings
+    ``lightmap_texel_density``, ``lightmap_padding`` and ``lightmap_page_size``, the
+    caller's over the file's over the defaults. ``name_of`` names a knob in an error
+    (default: the pipeline file's setting)."""
+    from himalaya.graph.errors import GraphError
+    from himalaya.graph.registry import REGISTRY
+    from himalaya.graph.schema import load_pipeline
+
+    try:
+        doc = load_pipeline(pipeline)
+    except (GraphError, OSError):
+        return None  # the executor reports what is wrong with the file
+    if not any("lightmap_uvs" in getattr(REGISTRY.get(p.type), "requires", ())
+               for p in doc.spec.passes.values()):
+        return None
+    from pydantic import ValidationError
+
+    from himalaya.scene.lightmap.params import LightmapUVParams
+
+    merged = {**doc.spec.settings, **(settings or {})}
+    knobs = {name: merged[f"lightmap_{name}"]
+             for name in ("texel_density", "padding", "page_size")
+             if merged.get(f"lightmap_{name}") is not None}
+    try:
+        return LightmapUVParams(**knobs)
+    except ValidationError as e:
+        first = e.errors()[0]
+        knob = str(first["loc"][0])
+        where = name_of(knob) if name_of else f"{pipeline}: setting lightmap_{knob}"
+        raise UsageError(f"{where}: {first['msg']}") from None
+
+
+def _with_lightmap_uvs(scene: SceneData, pipeline: str | Path,
+                       settings: dict[str, Any] | None) -> SceneData:
+    """The scene with lightmap UVs and an atlas layout when the pipeline needs them and
+    the scene has none yet."""
+    if scene.lightmap is not None:
+        return scene
+    params = lightmap_uv_params(pipeline, settings)
+    if params is None:
+        return scene
+    from himalaya.scene.lightmap.layout import prepare_lightmap_uvs
+
+    return prepare_lightmap_uvs(scene, params).scene

@@ -116,3 +116,19 @@ def test_bad_knobs_are_refused_naming_the_flag(capsys, tmp_path):
     code = main(["bake", "--texel-density", "0", "--out", str(tmp_path / "x")])
     _, err = capsys.readouterr()
     assert code == 2 and "--texel-density" in err
+
+
+def test_render_runs_the_bake_pipeline_preparing_lightmap_uvs(shared_ctx, capsys, tmp_path):  # noqa: F811
+    """Any entry point that runs pipelines/bake.yaml (render, the viewer) gets a scene
+    with lightmap UVs, with the knobs from the settings."""
+    from himalaya.app.bake_command import BAKE_PIPELINE
+
+    out = tmp_path / "atlas.npy"
+    code = main(["render", "--pipeline", str(BAKE_PIPELINE), "--output", str(out),
+                 "--spp", "1", "--set", "settings.lightmap_page_size=128",
+                 "--set", "settings.lightmap_texel_density=2"])
+    capsys.readouterr()
+    assert code == 0
+    atlas = np.load(out)
+    assert atlas.shape == (128, 128, 4) and np.isfinite(atlas).all()
+    assert (atlas[..., 3] > 0).sum() > 1000  # texels with a sample of their own

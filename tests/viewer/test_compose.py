@@ -35,7 +35,8 @@ def options(async_compute: bool, doc=None) -> CompileOptions:
     stored = {n: StoredImage(ImageSpec("rgba32f", Size.absolute(64, 32)), "test")
               for n in (doc.spec.imports if doc is not None else [])}
     return CompileOptions(viewport=(96, 64), features=FEATURES, present=True,
-                          async_compute=async_compute, settings={"scene_draws": 10, "lightmap_page_size": 64},
+                          async_compute=async_compute,
+                          settings={"scene_draws": 10, "lightmap_page_size": 64},
                           stored=stored)
 
 
