@@ -33,5 +33,5 @@ passes:
             sh_r: lm_sh_r, sh_g: lm_sh_g, sh_b: lm_sh_b}
     writes: {irradiance_out: lightmap_irradiance, sh_r_out: lightmap_sh_r,
              sh_g_out: lightmap_sh_g, sh_b_out: lightmap_sh_b}
-outputs: [lightmap_irradiance, lightmap_sh_r, lightmap_sh_g, lightmap_sh_b, lm_albedo,
-          lm_tangent, lm_backface]
+outputs: [lightmap_irradiance, lightmap_sh_r, lightmap_sh_g, lightmap_sh_b, lm_normal,
+          lm_albedo, lm_tangent, lm_backface]

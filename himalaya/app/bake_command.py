@@ -16,7 +16,7 @@ from himalaya.app.errors import UsageError
 BAKE_PIPELINE = Path(__file__).resolve().parents[2] / "pipelines" / "bake.yaml"
 # what is read back after the last sample: graph resource -> image name in the bake
 READ = {"lightmap_irradiance": "irradiance", "lightmap_sh_r": "sh_r", "lightmap_sh_g": "sh_g",
-        "lightmap_sh_b": "sh_b", "lm_backface": "backface"}
+        "lightmap_sh_b": "sh_b", "lm_backface": "backface", "lm_normal": "normal"}
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -38,6 +38,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--format", choices=("rgba16f", "rgba32f"), default="rgba16f",
                    help="texel format of the pages (rgba16f is raised to rgba32f for a page "
                         "past half-float range)")
+    p.add_argument("--no-denoise", dest="denoise", action="store_false",
+                   help="leave the irradiance as path-traced (default: OIDN with the charts "
+                        "and normals as guides)")
     p.add_argument("--out", help="output folder (default: the cache, "
                                  "$XDG_CACHE_HOME/himalaya/bake/<scene content hash>)")
     p.set_defaults(run=run)
@@ -130,8 +133,13 @@ def _manifest(args: argparse.Namespace, uv: Any, scene_hash: str, layout: Any,
     records = []
     for index, images in enumerate(pages):
         backface = images.pop("backface")
+        normal = images.pop("normal")
         valid = backface[..., 1] > 0.5
         covered = valid | (backface[..., 0] > 0.0)
+        if args.denoise:
+            from himalaya.scene.lightmap.denoise_atlas import denoise_page
+
+            images["irradiance"] = denoise_page(images["irradiance"], normal, covered)
         records.append(PageRecord(index=index, files=page_files(index),
                                   format=page_format(images, args.format),
                                   covered_texels=int(covered.sum()),
@@ -141,7 +149,8 @@ def _manifest(args: argparse.Namespace, uv: Any, scene_hash: str, layout: Any,
         for p in layout.placements]
     settings = BakeSettings(spp=args.spp, texel_density=uv.texel_density,
                             padding=uv.padding, page_size=uv.page_size,
-                            max_bounces=max_bounces, dilate_radius=radius)
+                            max_bounces=max_bounces, dilate_radius=radius,
+                            denoised=args.denoise)
     return BakeManifest(scene_hash=scene_hash, scene=str(args.scene or "builtin:default"),
                         settings=settings, samples=args.spp, seconds=round(seconds, 6),
                         device=device, pages=records, placements=placements)

@@ -44,6 +44,7 @@ class BakeSettings(_Model):
     page_size: int  # texels
     max_bounces: int
     dilate_radius: int  # texels
+    denoised: bool  # the irradiance went through OIDN (the harmonics did not)
 
 
 class PageRecord(_Model):

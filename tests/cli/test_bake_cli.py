@@ -34,9 +34,11 @@ def bake(capsys, out, *extra: str) -> tuple[int, str, str]:
 
 def test_bake_writes_pages_and_a_manifest(shared_ctx, capsys, tmp_path, default_hash):  # noqa: F811
     out = tmp_path / "bake"
-    code, stdout, _ = bake(capsys, out)
+    # the gutters are the dilation's: looked at before OIDN changes the texels it reads
+    code, stdout, _ = bake(capsys, out, "--no-denoise")
     assert code == 0 and f"wrote {out}" in stdout
     manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["settings"]["denoised"] is False
     assert manifest["scene_hash"] == default_hash
     assert manifest["settings"]["spp"] == 2 and manifest["samples"] == 2
     assert manifest["settings"]["page_size"] == 128
@@ -62,9 +64,13 @@ def test_bake_writes_pages_and_a_manifest(shared_ctx, capsys, tmp_path, default_
                 near_lit |= np.roll(np.roll(lit, dy, axis=0), dx, axis=1)
         rim = near_lit & (e[..., 3] == 0)
         assert rim.any() and (e[rim][:, :3].max(axis=1) > 0).all()
-    # baking again replaces the folder whole, leaving nothing beside it
+    # baking again (denoised, the default) replaces the folder whole, nothing beside it
     assert bake(capsys, out)[0] == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bake"]
+    assert json.loads((out / "manifest.json").read_text())["settings"]["denoised"] is True
+    denoised = load_bake(out, default_hash)
+    assert denoised is not None
+    assert all(np.isfinite(p["irradiance"]).all() for p in denoised.pages)
 
 
 def test_a_damaged_or_stale_bake_is_ignored_with_a_reason(shared_ctx, capsys, tmp_path,  # noqa: F811
