@@ -4,6 +4,7 @@ pipelines/bake.yaml as a job, written as KTX2 atlas pages and a manifest."""
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import time
 from pathlib import Path
@@ -14,6 +15,8 @@ import numpy as np
 from himalaya.app.errors import UsageError
 
 BAKE_PIPELINE = Path(__file__).resolve().parents[2] / "pipelines" / "bake.yaml"
+# the accumulation an interrupted bake leaves in its checkpoint
+ACCUMULATING = ("lm_irradiance", "lm_sh_r", "lm_sh_g", "lm_sh_b", "lm_backface")
 # what is read back after the last sample: graph resource -> image name in the bake
 READ = {"lightmap_irradiance": "irradiance", "lightmap_sh_r": "sh_r", "lightmap_sh_g": "sh_g",
         "lightmap_sh_b": "sh_b", "lm_backface": "backface", "lm_normal": "normal"}
@@ -41,6 +44,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--no-denoise", dest="denoise", action="store_false",
                    help="leave the irradiance as path-traced (default: OIDN with the charts "
                         "and normals as guides)")
+    p.add_argument("--resume", action="store_true",
+                   help="go on from the checkpoint an interrupted bake (Ctrl-C) left beside "
+                        "the output folder, if it is of this scene and these settings")
     p.add_argument("--out", help="output folder (default: the cache, "
                                  "$XDG_CACHE_HOME/himalaya/bake/<scene content hash>)")
     p.set_defaults(run=run)
@@ -48,7 +54,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from himalaya.app.renderer import Renderer, lightmap_uv_params, load_scene
-    from himalaya.scene.bake_store import default_bake_dir
+    from himalaya.scene.bake_store import (
+        checkpoint_path,
+        default_bake_dir,
+        read_checkpoint,
+        write_checkpoint,
+    )
     from himalaya.scene.content_hash import scene_content_hash
     from himalaya.scene.lightmap.layout import prepare_lightmap_uvs
 
@@ -75,11 +86,38 @@ def run(args: argparse.Namespace) -> int:
         print("note: the scene has no environment and no emissive surfaces, so the "
               "lightmaps are black (the sun and punctual lights are lit in real time; "
               "only their bounces are baked)")
+    key = _checkpoint_key(scene_hash, uv_params, args)
+    checkpoint = checkpoint_path(out)
+    done, earlier = 0, 0.0
+    seed = None
+    if args.resume:
+        found = read_checkpoint(checkpoint, key)
+        if found is None:
+            print(f"no checkpoint of this bake at {checkpoint}: baking from the start")
+        else:
+            done, earlier, seed = found
+            if done >= args.spp:
+                raise UsageError(f"the checkpoint holds {done} samples per texel; --spp "
+                                 f"{args.spp} asks for no more")
+            print(f"resuming after {done} of {args.spp} samples per texel")
     with Renderer(prepared, args.pipeline, size=(64, 64), env=env) as r:
+        if seed is not None:
+            r.executor.seed_history(seed, done)
         started = time.perf_counter()
-        _run_job(r, args.spp, layout)
+        try:
+            _run_job(r, args.spp - done, layout)
+        except KeyboardInterrupt:
+            r.executor.wait_idle()
+            samples = int(r.executor.accumulated_frames)
+            write_checkpoint(checkpoint, key, samples,
+                             earlier + time.perf_counter() - started,
+                             {name: _all_pages(r, name, layout.pages) for name in ACCUMULATING})
+            print(f"interrupted after {samples} of {args.spp} samples per texel: the "
+                  f"checkpoint is {checkpoint}; the same command with --resume goes on",
+                  file=sys.stderr)
+            return 130
         r.executor.wait_idle()  # the time to the last sample done, not submitted
-        seconds = time.perf_counter() - started
+        seconds = earlier + time.perf_counter() - started
         pages = [{key: r.executor.readback(resource, layer=page)
                   for resource, key in READ.items()} for page in range(layout.pages)]
         device = r.ctx.caps.device_name
@@ -90,10 +128,25 @@ def run(args: argparse.Namespace) -> int:
     from himalaya.scene.bake_store import write_bake
 
     write_bake(out, manifest, pages)
+    checkpoint.unlink(missing_ok=True)
     valid = sum(p.valid_texels for p in manifest.pages)
     print(f"wrote {out}: {layout.pages} page(s) of {layout.page_size}², {valid} texels, "
           f"{args.spp} samples per texel in {seconds:.1f} s")
     return 0
+
+
+def _all_pages(r: Any, resource: str, pages: int) -> np.ndarray:
+    return np.stack([r.executor.readback(resource, layer=page) for page in range(pages)])
+
+
+def _checkpoint_key(scene_hash: str, uv: Any, args: argparse.Namespace) -> str:
+    """What a checkpoint must share with the bake that resumes it."""
+    import hashlib
+
+    pipeline = Path(args.pipeline).read_bytes()
+    text = json.dumps([scene_hash, uv.model_dump(), args.env,
+                       hashlib.sha256(pipeline).hexdigest()], sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()
 
 
 def _run_job(r: Any, spp: int, layout: Any) -> None:

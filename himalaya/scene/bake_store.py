@@ -185,3 +185,55 @@ def load_bake(folder: Path, scene_hash: str) -> LoadedBake | None:
 def _ignored(folder: Path, why: str) -> None:
     log.warning("bake in %s ignored: %s; run himalaya bake again", folder, why)
     return None
+
+
+# --- checkpoints: an interrupted bake's accumulation, for --resume -----------------------
+
+CHECKPOINT_VERSION = 1
+
+
+def checkpoint_path(folder: Path) -> Path:
+    """Beside the output folder (which is only ever written whole)."""
+    folder = Path(folder)
+    return folder.parent / f".{folder.name}.checkpoint"
+
+
+def write_checkpoint(path: Path, key: str, samples: int, seconds: float,
+                     images: dict[str, np.ndarray]) -> None:
+    """``images``: the accumulating resources, (pages, h, w, 4) float32 each."""
+    import io
+
+    from himalaya.rhi.cache_files import write_atomic
+
+    buf = io.BytesIO()
+    meta = json.dumps({"version": CHECKPOINT_VERSION, "key": key, "samples": samples,
+                       "seconds": seconds})
+    np.savez(buf, meta=np.frombuffer(meta.encode(), np.uint8), **images)
+    write_atomic(path, buf.getvalue())
+
+
+def read_checkpoint(path: Path, key: str) -> tuple[int, float, dict[str, np.ndarray]] | None:
+    """(samples, seconds, images) of the checkpoint if it is whole and of this bake
+    (``key``: scene, settings, pipeline); otherwise None, saying why."""
+    import io
+
+    from himalaya.rhi.cache_files import read_verified
+
+    if not Path(path).exists():
+        return None
+    payload = read_verified(path)
+    if payload is None:
+        log.warning("checkpoint %s is damaged; baking from the start", path)
+        return None
+    try:
+        with np.load(io.BytesIO(payload), allow_pickle=False) as z:
+            meta = json.loads(bytes(z["meta"]).decode())
+            images = {name: z[name] for name in z.files if name != "meta"}
+    except (KeyError, ValueError, OSError) as e:
+        log.warning("checkpoint %s cannot be read (%s); baking from the start", path, e)
+        return None
+    if meta.get("version") != CHECKPOINT_VERSION or meta.get("key") != key:
+        log.warning("checkpoint %s is of another bake (scene, settings or pipeline); "
+                    "baking from the start", path)
+        return None
+    return int(meta["samples"]), float(meta["seconds"]), images

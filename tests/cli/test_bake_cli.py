@@ -18,7 +18,7 @@ from himalaya.scene.default_scene import default_scene
 from .test_cli import shared_ctx  # noqa: F401  (fixture)
 
 pytestmark = pytest.mark.gpu
-ARGS = ("--spp", "2", "--texel-density", "2", "--page-size", "128")
+ARGS = ("--texel-density", "2", "--page-size", "128")
 
 
 @pytest.fixture(scope="module")
@@ -27,7 +27,7 @@ def default_hash() -> str:
 
 
 def bake(capsys, out, *extra: str) -> tuple[int, str, str]:
-    code = main(["bake", *ARGS, "--out", str(out), *extra])
+    code = main(["bake", "--spp", "2", *ARGS, "--out", str(out), *extra])
     o, e = capsys.readouterr()
     return code, o, e
 
@@ -138,3 +138,45 @@ def test_render_runs_the_bake_pipeline_preparing_lightmap_uvs(shared_ctx, capsys
     atlas = np.load(out)
     assert atlas.shape == (128, 128, 4) and np.isfinite(atlas).all()
     assert (atlas[..., 3] > 0).sum() > 1000  # texels with a sample of their own
+
+
+def test_an_interrupted_bake_resumes_to_the_uninterrupted_result(shared_ctx, capsys,  # noqa: F811
+                                                                 tmp_path, monkeypatch,
+                                                                 default_hash):
+    from himalaya.graph.executor.jobs import JobRun
+
+    whole = tmp_path / "whole"
+    assert bake(capsys, whole, "--spp", "6", "--no-denoise")[0] == 0
+    out = tmp_path / "resumed"
+    real_step = JobRun.step
+    calls = {"n": 0}
+
+    def interrupting(self, target=None):
+        calls["n"] += 1
+        if calls["n"] == 4:
+            raise KeyboardInterrupt
+        return real_step(self, target)
+
+    monkeypatch.setattr(JobRun, "step", interrupting)
+    code, _, err = bake(capsys, out, "--spp", "6", "--no-denoise")
+    monkeypatch.setattr(JobRun, "step", real_step)
+    assert code == 130 and "after 3 of 6 samples" in err and "--resume" in err
+    assert not out.exists()
+    checkpoint = tmp_path / ".resumed.checkpoint"
+    assert checkpoint.exists()
+    code, stdout, _ = bake(capsys, out, "--spp", "6", "--no-denoise", "--resume")
+    assert code == 0 and "resuming after 3 of 6" in stdout
+    assert not checkpoint.exists()  # a finished bake leaves none
+    a, b = load_bake(whole, default_hash), load_bake(out, default_hash)
+    assert a is not None and b is not None
+    for pa, pb in zip(a.pages, b.pages, strict=True):
+        for name in LIGHT_IMAGES:
+            np.testing.assert_array_equal(pa[name], pb[name], err_msg=name)
+    # a checkpoint of other settings is not used
+    monkeypatch.setattr(JobRun, "step", interrupting)
+    calls["n"] = 0
+    assert bake(capsys, out, "--spp", "6", "--no-denoise")[0] == 130
+    monkeypatch.setattr(JobRun, "step", real_step)
+    code, stdout, _ = bake(capsys, out, "--spp", "6", "--no-denoise", "--resume",
+                           "--padding", "3")
+    assert code == 0 and "baking from the start" in stdout

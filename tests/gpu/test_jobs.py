@@ -124,3 +124,34 @@ def test_a_step_presents_the_target_it_is_given(vk_ctx):
         run.step()
         assert run.submitted == 1
         run.cancel()
+
+
+def test_a_seeded_history_goes_on_as_if_never_stopped(vk_ctx):
+    """A job stopped after 2 frames and started again from its temporal image (a resumed
+    bake) goes on counting from 2: its running mean weighs the seed as 2 frames. (The
+    example's noise is seeded by the frame counter, which starts again at 0; the bake's
+    samples are numbered by accumulated frames, so a resumed bake is the uninterrupted
+    one bit for bit, tests/cli/test_bake_cli.py.)"""
+    w, h = 16, 8
+    opts = CompileOptions(viewport=(w, h))
+    with Executor(vk_ctx, EXAMPLES / "temporal.yaml", opts) as ex:
+        ex.render(2)
+        saved = ex.readback("accum")
+        assert ex.accumulated_frames == 2
+    with Executor(vk_ctx, EXAMPLES / "temporal.yaml", opts) as ex:
+        ex.seed_history({"accum": saved}, frames=2)
+        assert ex.accumulated_frames == 2
+        ex.render(3)
+        resumed = ex.readback("accum")
+        with pytest.raises(ValueError, match="seed before the first"):
+            ex.seed_history({"accum": saved}, frames=2)
+    expected = (2 * saved[..., 0].astype(np.float64)
+                + sum(noise(w, h, f) for f in range(3))) / 5
+    np.testing.assert_allclose(resumed[..., 0], expected, atol=3e-3)
+
+
+def test_only_temporal_images_are_seeded(vk_ctx):
+    with Executor(vk_ctx, EXAMPLES / "temporal.yaml", CompileOptions(viewport=(16, 8))) as ex:
+        managed = next(r.name for r in ex.plan.resources if r.lifetime != "temporal")
+        with pytest.raises(ValueError, match="not a temporal image"):
+            ex.seed_history({managed: np.zeros((8, 16, 4), np.float32)}, frames=1)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import logging
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -280,6 +280,29 @@ class Executor:
         self.wait_idle()
         self._record()
         self.reset_accumulation()
+
+    def seed_history(self, images: Mapping[str, np.ndarray], frames: int) -> None:
+        """Before the first frame: the temporal images ``images`` (by resource; (h, w, c)
+        or (layers, h, w, c)) are what ``frames`` accumulated frames left, and the first
+        frame goes on from them as frame ``frames`` would have (a resumed job: with the
+        same per-sample sequences, the result is the uninterrupted one's)."""
+        if self.frame != 0:
+            raise ValueError(f"seed_history: {self.frame} frames have run; seed before the "
+                             "first")
+        if frames < 0:
+            raise ValueError(f"seed_history: {frames} frames")
+        from himalaya.rhi.transfer import upload_image
+
+        assert self._phys is not None
+        for name, data in images.items():
+            r = self._plan.resource(name)
+            if r.lifetime != "temporal" or r.type != "image":
+                raise ValueError(f"seed_history: '{name}' is a {r.lifetime} {r.type}, not a "
+                                 "temporal image")
+            # frame 0 reads the history image of parity 0, in the layout it enters with
+            layout = r.entry_layouts[1] or "GENERAL"
+            upload_image(self.ctx, self._phys[name].handle(0, True), np.asarray(data), layout)
+        self._history.seed(frames)
 
     def reset_accumulation(self) -> None:
         """From the next frame on, accumulating passes start over (accumulated_frames 0):

@@ -43,6 +43,11 @@ class History:
     def accumulated_frames(self, frame: int) -> int:
         return frame - max(self.accumulation_base, self.valid_base)
 
+    def seed(self, frames: int) -> None:
+        """Before frame 0: the histories hold what ``frames`` frames accumulated (put there
+        by the caller), so the first frame counts on from them."""
+        self.valid_base = self.accumulation_base = -frames
+
     def reset_accumulation(self, frame: int) -> None:
         self.accumulation_base = frame
         self.epoch = next(_EPOCHS)
