@@ -7,11 +7,13 @@ import argparse
 import json
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from himalaya.app.bake_shards import parse_shard
 from himalaya.app.errors import UsageError
 
 BAKE_PIPELINE = Path(__file__).resolve().parents[2] / "pipelines" / "bake.yaml"
@@ -47,51 +49,82 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--resume", action="store_true",
                    help="go on from the checkpoint an interrupted bake (Ctrl-C) left beside "
                         "the output folder, if it is of this scene and these settings")
+    p.add_argument("--shard", metavar="I/N",
+                   help="bake only part I of N of the samples, into a shard file beside the "
+                        "output folder (another run, GPU or machine bakes the others)")
+    p.add_argument("--merge", action="store_true",
+                   help="put the N shards of this bake together and write it")
     p.add_argument("--out", help="output folder (default: the cache, "
                                  "$XDG_CACHE_HOME/himalaya/bake/<scene content hash>)")
     p.set_defaults(run=run)
 
 
+@dataclass(frozen=True)
+class BakeSetup:
+    scene_hash: str
+    uv: Any  # LightmapUVParams
+    prepared: Any  # SceneData with lightmap UVs and its layout
+    out: Path
+    env: str | None
+    key: str  # what checkpoints and shards must share with the bake that uses them
+
+
 def run(args: argparse.Namespace) -> int:
-    from himalaya.app.renderer import Renderer, lightmap_uv_params, load_scene
-    from himalaya.scene.bake_store import (
-        checkpoint_path,
-        default_bake_dir,
-        read_checkpoint,
-        write_checkpoint,
-    )
+    if args.spp < 1:
+        raise UsageError("--spp must be at least 1")
+    if args.resume and (args.shard or args.merge):
+        raise UsageError("--resume goes on from an interrupted one-shot bake; a shard is "
+                         "baked again instead")
+    if args.shard and args.merge:
+        raise UsageError("--shard bakes one part, --merge puts the parts together: one at "
+                         "a time")
+    setup = _setup(args)
+    if args.merge:
+        return _merge(args, setup)
+    if args.shard:
+        return _bake_shard(args, setup, *parse_shard(args.shard))
+    return _bake(args, setup)
+
+
+def _setup(args: argparse.Namespace) -> BakeSetup:
+    from himalaya.app.renderer import lightmap_uv_params, load_scene
+    from himalaya.scene.bake_store import default_bake_dir
     from himalaya.scene.content_hash import scene_content_hash
     from himalaya.scene.lightmap.layout import prepare_lightmap_uvs
 
-    if args.spp < 1:
-        raise UsageError("--spp must be at least 1")
     flags = {"lightmap_texel_density": args.texel_density, "lightmap_padding": args.padding,
              "lightmap_page_size": args.page_size}
-    uv_params = lightmap_uv_params(args.pipeline, flags,
-                                   name_of=lambda knob: "--" + knob.replace("_", "-"))
-    if uv_params is None:
+    uv = lightmap_uv_params(args.pipeline, flags,
+                            name_of=lambda knob: "--" + knob.replace("_", "-"))
+    if uv is None:
         raise UsageError(f"{args.pipeline}: no pass of it places lightmap texels (it is not "
                          "a bake pipeline)")
     scene = load_scene(args.scene)
     scene_hash = scene_content_hash(scene)
-    prepared = prepare_lightmap_uvs(scene, uv_params).scene
-    layout = prepared.lightmap
-    assert layout is not None
-    if layout.pages == 0:
+    prepared = prepare_lightmap_uvs(scene, uv).scene
+    assert prepared.lightmap is not None
+    if prepared.lightmap.pages == 0:
         raise UsageError(f"{args.scene or 'the built-in scene'}: no instance has surface "
                          "area to lay lightmap texels on")
-    out = Path(args.out) if args.out else default_bake_dir(scene_hash)
     env = None if args.env == "none" else args.env
     if env is None and "emissive" not in scene.features():
         print("note: the scene has no environment and no emissive surfaces, so the "
               "lightmaps are black (the sun and punctual lights are lit in real time; "
               "only their bounces are baked)")
-    key = _checkpoint_key(scene_hash, uv_params, args)
-    checkpoint = checkpoint_path(out)
+    out = Path(args.out) if args.out else default_bake_dir(scene_hash)
+    return BakeSetup(scene_hash, uv, prepared, out, env, _bake_key(scene_hash, uv, args))
+
+
+def _bake(args: argparse.Namespace, setup: BakeSetup) -> int:
+    from himalaya.app.renderer import Renderer
+    from himalaya.scene.bake_store import checkpoint_path, read_checkpoint, write_checkpoint
+
+    layout = setup.prepared.lightmap
+    checkpoint = checkpoint_path(setup.out)
     done, earlier = 0, 0.0
     seed = None
     if args.resume:
-        found = read_checkpoint(checkpoint, key)
+        found = read_checkpoint(checkpoint, setup.key)
         if found is None:
             print(f"no checkpoint of this bake at {checkpoint}: baking from the start")
         else:
@@ -100,7 +133,7 @@ def run(args: argparse.Namespace) -> int:
                 raise UsageError(f"the checkpoint holds {done} samples per texel; --spp "
                                  f"{args.spp} asks for no more")
             print(f"resuming after {done} of {args.spp} samples per texel")
-    with Renderer(prepared, args.pipeline, size=(64, 64), env=env) as r:
+    with Renderer(setup.prepared, args.pipeline, size=(64, 64), env=setup.env) as r:
         if seed is not None:
             r.executor.seed_history(seed, done)
         started = time.perf_counter()
@@ -109,37 +142,93 @@ def run(args: argparse.Namespace) -> int:
         except KeyboardInterrupt:
             r.executor.wait_idle()
             samples = int(r.executor.accumulated_frames)
-            write_checkpoint(checkpoint, key, samples,
-                             earlier + time.perf_counter() - started,
-                             {name: _all_pages(r, name, layout.pages) for name in ACCUMULATING})
+            write_checkpoint(checkpoint, setup.key, samples,
+                             earlier + time.perf_counter() - started, _accumulation(r, layout))
             print(f"interrupted after {samples} of {args.spp} samples per texel: the "
                   f"checkpoint is {checkpoint}; the same command with --resume goes on",
                   file=sys.stderr)
             return 130
         r.executor.wait_idle()  # the time to the last sample done, not submitted
         seconds = earlier + time.perf_counter() - started
-        pages = [{key: r.executor.readback(resource, layer=page)
-                  for resource, key in READ.items()} for page in range(layout.pages)]
-        device = r.ctx.caps.device_name
-        max_bounces = int(r.executor.pass_params("integrate").max_bounces)
-        radius = int(r.executor.pass_params("dilate").radius)
-    manifest = _manifest(args, uv_params, scene_hash, layout, pages, seconds, device,
-                         max_bounces, radius)
+        _finish(args, setup, r, seconds, r.ctx.caps.device_name)
+    checkpoint.unlink(missing_ok=True)
+    return 0
+
+
+def _bake_shard(args: argparse.Namespace, setup: BakeSetup, index: int, count: int) -> int:
+    from himalaya.app.bake_shards import Shard, sample_range, shard_file, write_shard
+    from himalaya.app.renderer import Renderer
+
+    layout = setup.prepared.lightmap
+    first, end = sample_range(index, count, args.spp)
+    if first == end:
+        raise UsageError(f"--shard {index}/{count} of --spp {args.spp} holds no samples")
+    with Renderer(setup.prepared, args.pipeline, size=(64, 64), env=setup.env) as r:
+        # start at sample `first` with nothing accumulated: the shard's own samples only
+        zeros = {name: np.zeros((layout.pages, layout.page_size, layout.page_size, 4),
+                                np.float32) for name in ACCUMULATING}
+        r.executor.seed_history(zeros, first)
+        started = time.perf_counter()
+        _run_job(r, end - first, layout)
+        r.executor.wait_idle()
+        seconds = time.perf_counter() - started
+        shard = Shard(index, count, first, end - first, seconds, r.ctx.caps.device_name,
+                      _accumulation(r, layout))
+    path = shard_file(setup.out, index, count)
+    write_shard(path, _shard_key(setup, args), shard)
+    print(f"wrote shard {index}/{count} (samples {first}-{end - 1}) to {path}; once all "
+          f"{count} are there, the same command with --merge instead of --shard writes "
+          "the bake")
+    return 0
+
+
+def _merge(args: argparse.Namespace, setup: BakeSetup) -> int:
+    import shutil
+
+    from himalaya.app.bake_shards import merge, read_shards, shards_dir
+    from himalaya.app.renderer import Renderer
+
+    shards = read_shards(setup.out, _shard_key(setup, args), args.spp)
+    # the integration only carries the merged accumulation over; the dilation runs on it
+    overrides = {"integrate": {"target_samples": args.spp}}
+    with Renderer(setup.prepared, args.pipeline, size=(64, 64), env=setup.env,
+                  overrides=overrides) as r:
+        threshold = float(r.executor.pass_params("integrate").backface_threshold)
+        r.executor.seed_history(merge(shards, threshold), args.spp)
+        r.executor.render(1)
+        devices = ", ".join(sorted({s.device for s in shards}))
+        _finish(args, setup, r, sum(s.seconds for s in shards), devices)
+    shutil.rmtree(shards_dir(setup.out), ignore_errors=True)
+    return 0
+
+
+def _finish(args: argparse.Namespace, setup: BakeSetup, r: Any, seconds: float,
+            device: str) -> None:
+    """Read the pages back, denoise, write the bake folder and say so."""
     from himalaya.scene.bake_store import write_bake
 
-    write_bake(out, manifest, pages)
-    checkpoint.unlink(missing_ok=True)
+    layout = setup.prepared.lightmap
+    pages = [{key: r.executor.readback(resource, layer=page)
+              for resource, key in READ.items()} for page in range(layout.pages)]
+    max_bounces = int(r.executor.pass_params("integrate").max_bounces)
+    radius = int(r.executor.pass_params("dilate").radius)
+    manifest = _manifest(args, setup.uv, setup.scene_hash, layout, pages, seconds, device,
+                         max_bounces, radius)
+    write_bake(setup.out, manifest, pages)
     valid = sum(p.valid_texels for p in manifest.pages)
-    print(f"wrote {out}: {layout.pages} page(s) of {layout.page_size}², {valid} texels, "
-          f"{args.spp} samples per texel in {seconds:.1f} s")
-    return 0
+    print(f"wrote {setup.out}: {layout.pages} page(s) of {layout.page_size}², {valid} "
+          f"texels, {args.spp} samples per texel in {seconds:.1f} s")
+
+
+def _accumulation(r: Any, layout: Any) -> dict[str, np.ndarray]:
+    return {name: _all_pages(r, name, layout.pages) for name in ACCUMULATING}
 
 
 def _all_pages(r: Any, resource: str, pages: int) -> np.ndarray:
     return np.stack([r.executor.readback(resource, layer=page) for page in range(pages)])
 
 
-def _checkpoint_key(scene_hash: str, uv: Any, args: argparse.Namespace) -> str:
+def _bake_key(scene_hash: str, uv: Any, args: argparse.Namespace) -> str:
     """What a checkpoint must share with the bake that resumes it."""
     import hashlib
 
@@ -147,6 +236,11 @@ def _checkpoint_key(scene_hash: str, uv: Any, args: argparse.Namespace) -> str:
     text = json.dumps([scene_hash, uv.model_dump(), args.env,
                        hashlib.sha256(pipeline).hexdigest()], sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _shard_key(setup: BakeSetup, args: argparse.Namespace) -> str:
+    """A shard also shares the split of the samples: --spp."""
+    return f"{setup.key}/spp{args.spp}"
 
 
 def _run_job(r: Any, spp: int, layout: Any) -> None:

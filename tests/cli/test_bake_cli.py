@@ -180,3 +180,32 @@ def test_an_interrupted_bake_resumes_to_the_uninterrupted_result(shared_ctx, cap
     code, stdout, _ = bake(capsys, out, "--spp", "6", "--no-denoise", "--resume",
                            "--padding", "3")
     assert code == 0 and "baking from the start" in stdout
+
+
+def test_two_shards_merge_to_the_one_shot_bake(shared_ctx, capsys, tmp_path,  # noqa: F811
+                                               default_hash):
+    whole = tmp_path / "whole"
+    assert bake(capsys, whole, "--spp", "6", "--no-denoise")[0] == 0
+    out = tmp_path / "sharded"
+    code, stdout, _ = bake(capsys, out, "--spp", "6", "--no-denoise", "--shard", "1/2")
+    assert code == 0 and "samples 3-5" in stdout
+    code, _, err = bake(capsys, out, "--spp", "6", "--no-denoise", "--merge")
+    assert code == 2 and "shards 0/2 are missing" in err
+    assert bake(capsys, out, "--spp", "6", "--no-denoise", "--shard", "0/2")[0] == 0
+    # shards of another split of the samples are not merged
+    code, _, err = bake(capsys, out, "--spp", "8", "--no-denoise", "--merge")
+    assert code == 2 and "another bake" in err
+    assert bake(capsys, out, "--spp", "6", "--no-denoise", "--merge")[0] == 0
+    assert not (tmp_path / ".sharded.shards").exists()
+    a, b = load_bake(whole, default_hash), load_bake(out, default_hash)
+    assert a is not None and b is not None
+    assert b.manifest.samples == 6
+    for pa, pb in zip(a.pages, b.pages, strict=True):
+        for name in LIGHT_IMAGES:
+            # running means against means merged by weight: float rounding apart (of the
+            # page's largest values: a gutter's mean of large opposite harmonics)
+            scale = float(np.abs(pa[name]).max())
+            np.testing.assert_allclose(pb[name], pa[name], rtol=2e-5, atol=2e-6 * scale,
+                                       err_msg=name)
+    assert [p.valid_texels for p in a.manifest.pages] == [
+        p.valid_texels for p in b.manifest.pages]
