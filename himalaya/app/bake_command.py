@@ -78,12 +78,23 @@ def run(args: argparse.Namespace) -> int:
     if args.shard and args.merge:
         raise UsageError("--shard bakes one part, --merge puts the parts together: one at "
                          "a time")
+    if args.denoise and not args.shard:
+        _check_denoiser()  # before the bake, not after it
     setup = _setup(args)
     if args.merge:
         return _merge(args, setup)
     if args.shard:
         return _bake_shard(args, setup, *parse_shard(args.shard))
     return _bake(args, setup)
+
+
+def _check_denoiser() -> None:
+    try:
+        import pyoidn  # noqa: F401
+    except ImportError:
+        raise UsageError("denoising needs the pyoidn package (Intel Open Image Denoise), "
+                         "which is not installed: pip install pyoidn, or bake with "
+                         "--no-denoise") from None
 
 
 def _setup(args: argparse.Namespace) -> BakeSetup:

@@ -26,8 +26,11 @@ def default_hash() -> str:
     return scene_content_hash(default_scene())
 
 
-def bake(capsys, out, *extra: str) -> tuple[int, str, str]:
-    code = main(["bake", "--spp", "2", *ARGS, "--out", str(out), *extra])
+def bake(capsys, out, *extra: str, denoise: bool = False) -> tuple[int, str, str]:
+    """Without OIDN unless asked: the denoiser is tested on its own (tests/denoise), and
+    the GPU machine has no pyoidn."""
+    flags = () if denoise else ("--no-denoise",)
+    code = main(["bake", "--spp", "2", *ARGS, *flags, "--out", str(out), *extra])
     o, e = capsys.readouterr()
     return code, o, e
 
@@ -35,7 +38,7 @@ def bake(capsys, out, *extra: str) -> tuple[int, str, str]:
 def test_bake_writes_pages_and_a_manifest(shared_ctx, capsys, tmp_path, default_hash):  # noqa: F811
     out = tmp_path / "bake"
     # the gutters are the dilation's: looked at before OIDN changes the texels it reads
-    code, stdout, _ = bake(capsys, out, "--no-denoise")
+    code, stdout, _ = bake(capsys, out)
     assert code == 0 and f"wrote {out}" in stdout
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["settings"]["denoised"] is False
@@ -64,9 +67,15 @@ def test_bake_writes_pages_and_a_manifest(shared_ctx, capsys, tmp_path, default_
                 near_lit |= np.roll(np.roll(lit, dy, axis=0), dx, axis=1)
         rim = near_lit & (e[..., 3] == 0)
         assert rim.any() and (e[rim][:, :3].max(axis=1) > 0).all()
-    # baking again (denoised, the default) replaces the folder whole, nothing beside it
+    # baking again replaces the folder whole, leaving nothing beside it
     assert bake(capsys, out)[0] == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bake"]
+
+
+def test_a_denoised_bake(shared_ctx, capsys, tmp_path, default_hash):  # noqa: F811
+    pytest.importorskip("pyoidn")
+    out = tmp_path / "bake"
+    assert bake(capsys, out, denoise=True)[0] == 0
     assert json.loads((out / "manifest.json").read_text())["settings"]["denoised"] is True
     denoised = load_bake(out, default_hash)
     assert denoised is not None
@@ -146,7 +155,7 @@ def test_an_interrupted_bake_resumes_to_the_uninterrupted_result(shared_ctx, cap
     from himalaya.graph.executor.jobs import JobRun
 
     whole = tmp_path / "whole"
-    assert bake(capsys, whole, "--spp", "6", "--no-denoise")[0] == 0
+    assert bake(capsys, whole, "--spp", "6")[0] == 0
     out = tmp_path / "resumed"
     real_step = JobRun.step
     calls = {"n": 0}
@@ -158,13 +167,13 @@ def test_an_interrupted_bake_resumes_to_the_uninterrupted_result(shared_ctx, cap
         return real_step(self, target)
 
     monkeypatch.setattr(JobRun, "step", interrupting)
-    code, _, err = bake(capsys, out, "--spp", "6", "--no-denoise")
+    code, _, err = bake(capsys, out, "--spp", "6")
     monkeypatch.setattr(JobRun, "step", real_step)
     assert code == 130 and "after 3 of 6 samples" in err and "--resume" in err
     assert not out.exists()
     checkpoint = tmp_path / ".resumed.checkpoint"
     assert checkpoint.exists()
-    code, stdout, _ = bake(capsys, out, "--spp", "6", "--no-denoise", "--resume")
+    code, stdout, _ = bake(capsys, out, "--spp", "6", "--resume")
     assert code == 0 and "resuming after 3 of 6" in stdout
     assert not checkpoint.exists()  # a finished bake leaves none
     a, b = load_bake(whole, default_hash), load_bake(out, default_hash)
@@ -175,9 +184,9 @@ def test_an_interrupted_bake_resumes_to_the_uninterrupted_result(shared_ctx, cap
     # a checkpoint of other settings is not used
     monkeypatch.setattr(JobRun, "step", interrupting)
     calls["n"] = 0
-    assert bake(capsys, out, "--spp", "6", "--no-denoise")[0] == 130
+    assert bake(capsys, out, "--spp", "6")[0] == 130
     monkeypatch.setattr(JobRun, "step", real_step)
-    code, stdout, _ = bake(capsys, out, "--spp", "6", "--no-denoise", "--resume",
+    code, stdout, _ = bake(capsys, out, "--spp", "6", "--resume",
                            "--padding", "3")
     assert code == 0 and "baking from the start" in stdout
 
@@ -185,17 +194,17 @@ def test_an_interrupted_bake_resumes_to_the_uninterrupted_result(shared_ctx, cap
 def test_two_shards_merge_to_the_one_shot_bake(shared_ctx, capsys, tmp_path,  # noqa: F811
                                                default_hash):
     whole = tmp_path / "whole"
-    assert bake(capsys, whole, "--spp", "6", "--no-denoise")[0] == 0
+    assert bake(capsys, whole, "--spp", "6")[0] == 0
     out = tmp_path / "sharded"
-    code, stdout, _ = bake(capsys, out, "--spp", "6", "--no-denoise", "--shard", "1/2")
+    code, stdout, _ = bake(capsys, out, "--spp", "6", "--shard", "1/2")
     assert code == 0 and "samples 3-5" in stdout
-    code, _, err = bake(capsys, out, "--spp", "6", "--no-denoise", "--merge")
+    code, _, err = bake(capsys, out, "--spp", "6", "--merge")
     assert code == 2 and "shards 0/2 are missing" in err
-    assert bake(capsys, out, "--spp", "6", "--no-denoise", "--shard", "0/2")[0] == 0
+    assert bake(capsys, out, "--spp", "6", "--shard", "0/2")[0] == 0
     # shards of another split of the samples are not merged
-    code, _, err = bake(capsys, out, "--spp", "8", "--no-denoise", "--merge")
+    code, _, err = bake(capsys, out, "--spp", "8", "--merge")
     assert code == 2 and "another bake" in err
-    assert bake(capsys, out, "--spp", "6", "--no-denoise", "--merge")[0] == 0
+    assert bake(capsys, out, "--spp", "6", "--merge")[0] == 0
     assert not (tmp_path / ".sharded.shards").exists()
     a, b = load_bake(whole, default_hash), load_bake(out, default_hash)
     assert a is not None and b is not None
@@ -209,3 +218,13 @@ def test_two_shards_merge_to_the_one_shot_bake(shared_ctx, capsys, tmp_path,  # 
                                        err_msg=name)
     assert [p.valid_texels for p in a.manifest.pages] == [
         p.valid_texels for p in b.manifest.pages]
+
+
+def test_without_pyoidn_a_denoised_bake_is_refused_before_it_starts(capsys, tmp_path,
+                                                                     monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "pyoidn", None)  # import pyoidn raises ImportError
+    code, _, err = bake(capsys, tmp_path / "x", denoise=True)
+    assert code == 2 and "pip install pyoidn" in err and "--no-denoise" in err
+    assert not (tmp_path / "x").exists()
