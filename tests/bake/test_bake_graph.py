@@ -75,17 +75,16 @@ def test_the_draw_table_refuses_more_triangles_than_a_key_holds():
 
 
 def integrate_plan(features: frozenset[str]):
-    from .test_lightmap_integrate import PIPELINE as INTEGRATE
+    from .test_lightmap_integrate import BAKE
 
-    doc = parse_pipeline(textwrap.dedent(INTEGRATE), "lightmap_integrate_test.yaml")
-    return compile_plan(doc, CompileOptions(
+    return compile_plan(BAKE, CompileOptions(
         viewport=(32, 32), features=features,
         settings={"scene_draws": 4, "lightmap_pages": 2, "lightmap_page_size": 64}))
 
 
 def test_integration_accumulates_in_temporal_page_images():
     p = integrate_plan(frozenset({"lightmap_uvs", "ray_tracing"}))
-    assert [x.name for x in p.passes] == ["coverage", "gbuffer", "integrate"]
+    assert [x.name for x in p.passes] == ["coverage", "gbuffer", "integrate", "dilate"]
     for name in ("lm_irradiance", "lm_sh_r", "lm_sh_g", "lm_sh_b", "lm_backface"):
         r = p.resource(name)
         assert (r.lifetime, r.format, r.width, r.layers) == ("temporal", "rgba32f", 64, 2)

@@ -7,6 +7,7 @@ plane running into a closed single-sided box (the texels inside are flagged)."""
 from __future__ import annotations
 
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,27 +20,8 @@ from himalaya.scene.scene_data import Instance, Light, Material, Mesh, SceneData
 pytestmark = pytest.mark.gpu
 
 ACCUMULATED = ("irradiance", "sh_r", "sh_g", "sh_b", "backface")
-PIPELINE = """
-pipeline: lightmap_integrate_test
-passes:
-  coverage: {type: lightmap_coverage, writes: {coverage: lm_coverage}}
-  gbuffer:
-    type: lightmap_gbuffer
-    reads: {coverage: lm_coverage}
-    writes: {position: lm_position, normal: lm_normal, geometric_normal: lm_geometric,
-             tangent: lm_tangent, albedo: lm_albedo}
-  integrate:
-    type: lightmap_integrate
-    params: {max_bounces: 4}
-    reads: {position: lm_position, normal: lm_normal, geometric_normal: lm_geometric,
-            irradiance_history: lm_irradiance.history, sh_r_history: lm_sh_r.history,
-            sh_g_history: lm_sh_g.history, sh_b_history: lm_sh_b.history,
-            backface_history: lm_backface.history}
-    writes: {irradiance: lm_irradiance, sh_r: lm_sh_r, sh_g: lm_sh_g, sh_b: lm_sh_b,
-             backface: lm_backface}
-outputs: [lm_irradiance, lm_sh_r, lm_sh_g, lm_sh_b, lm_backface, lm_position, lm_tangent,
-          lm_albedo]
-"""
+# the shipped pipeline, its intermediate images readable (no aliasing), shorter paths
+BAKE = Path(__file__).resolve().parents[2] / "pipelines" / "bake.yaml"
 Y0, Y1 = 0.28209479177, 0.48860251190
 SKY = np.full((16, 32, 3), 1.0, np.float32)  # uniform radiance 1
 BLACK = np.zeros((16, 32, 3), np.float32)
@@ -70,9 +52,9 @@ def bake(vk_ctx, tmp_path, scene: SceneData, env: np.ndarray, frames: int,
     prepared = prepare_lightmap_uvs(scene, LightmapUVParams(texel_density=density,
                                                             page_size=64),
                                     tmp_path / "uv2").scene
-    pipeline = tmp_path / "lightmap_integrate_test.yaml"
-    pipeline.write_text(PIPELINE)
-    with Renderer(prepared, pipeline, size=(16, 16), env=env, env_size=16, ctx=vk_ctx) as r:
+    with Renderer(prepared, BAKE, size=(16, 16), env=env, env_size=16, ctx=vk_ctx,
+                  overrides={"integrate": {"max_bounces": 4}},
+                  settings={"aliasing": False}) as r:
         r.executor.render(frames)
         pages = range(prepared.lightmap.pages)
         # every page, one above the other

@@ -10,26 +10,18 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from himalaya.graph.pass_api import Pass, PassParams
-from himalaya.graph.recording import PassRecording, PassSetup
+from himalaya.graph.pass_api import PassParams
+from himalaya.graph.recording import PassRecording
 from himalaya.graph.registry import register_pass
 from himalaya.graph.slots import Slot, storage_write
-from himalaya.passes.bake.pages import (
-    PUSH,
-    LightmapDraws,
-    defines,
-    page_image,
-    page_size,
-    pages,
-)
+from himalaya.passes.bake.pages import PageComputePass, page_image
 
 GROUPS_X = 65535  # one workgroup per triangle, folded into y past the dispatch limit
 
 
 @register_pass("lightmap_coverage")
-class LightmapCoverage(Pass):
-    kind = "compute"
-    requires = ("lightmap_uvs",)
+class LightmapCoverage(PageComputePass):
+    shader = "bake/lightmap_coverage.comp"
 
     class Params(PassParams):
         """No knobs: page size and count come from the scene's lightmap layout."""
@@ -38,19 +30,8 @@ class LightmapCoverage(Pass):
     def declare(cls, params: PassParams, settings: Mapping[str, Any]) -> Sequence[Slot]:
         return [storage_write("coverage", page_image("r32ui", settings))]
 
-    def setup(self, setup: PassSetup) -> None:
-        self.pipeline = setup.compute("bake/lightmap_coverage.comp",
-                                      defines=defines(setup.settings),
-                                      push_constant_size=PUSH.size)
-        self.draws = LightmapDraws(setup.scene)
-        self.size = page_size(setup.settings)
-        self.pages = pages(setup.settings)
-
     def record(self, rec: PassRecording) -> None:
-        rec.bind(self.pipeline)
-        rec.push_constants(self.pipeline, self.draws.push(self.size, 0))
-        groups = -(-self.size // 8)
-        rec.dispatch(groups, groups, self.pages)
+        self.dispatch_pages(rec, mode=0)  # clear
         if not self.draws.triangles:
             return
         rec.compute_barrier()  # the atomics read the cleared texels

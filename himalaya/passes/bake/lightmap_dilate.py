@@ -8,19 +8,19 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from himalaya.graph.pass_api import Pass, PassParams, knob
-from himalaya.graph.recording import PassRecording, PassSetup
+from himalaya.graph.pass_api import PassParams, knob
+from himalaya.graph.recording import PassRecording
 from himalaya.graph.registry import register_pass
 from himalaya.graph.slots import Slot, storage_read, storage_write
-from himalaya.passes.bake.pages import defines, page_image, page_size, pages
+from himalaya.passes.bake.pages import PageComputePass, page_image
 
 LIGHT = ("irradiance", "sh_r", "sh_g", "sh_b")
 
 
 @register_pass("lightmap_dilate")
-class LightmapDilate(Pass):
-    kind = "compute"
-    requires = ("lightmap_uvs",)
+class LightmapDilate(PageComputePass):
+    shader = "bake/lightmap_dilate.comp"
+    draws_needed = False
     uniform_params = True
 
     class Params(PassParams):
@@ -37,13 +37,5 @@ class LightmapDilate(Pass):
             *(storage_write(f"{name}_out", page_image("rgba32f", settings)) for name in LIGHT),
         ]
 
-    def setup(self, setup: PassSetup) -> None:
-        self.pipeline = setup.compute("bake/lightmap_dilate.comp",
-                                      defines=defines(setup.settings))
-        self.size = page_size(setup.settings)
-        self.pages = pages(setup.settings)
-
     def record(self, rec: PassRecording) -> None:
-        rec.bind(self.pipeline)
-        groups = -(-self.size // 8)
-        rec.dispatch(groups, groups, self.pages)
+        self.dispatch_pages(rec)

@@ -8,24 +8,16 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from himalaya.graph.pass_api import Pass, PassParams
-from himalaya.graph.recording import PassRecording, PassSetup
+from himalaya.graph.pass_api import PassParams
+from himalaya.graph.recording import PassRecording
 from himalaya.graph.registry import register_pass
 from himalaya.graph.slots import Slot, storage_read, storage_write
-from himalaya.passes.bake.pages import (
-    PUSH,
-    LightmapDraws,
-    defines,
-    page_image,
-    page_size,
-    pages,
-)
+from himalaya.passes.bake.pages import PageComputePass, page_image
 
 
 @register_pass("lightmap_gbuffer")
-class LightmapGBuffer(Pass):
-    kind = "compute"
-    requires = ("lightmap_uvs",)
+class LightmapGBuffer(PageComputePass):
+    shader = "bake/lightmap_gbuffer.comp"
 
     class Params(PassParams):
         """No knobs: what a texel holds follows from its coverage and the scene."""
@@ -41,16 +33,5 @@ class LightmapGBuffer(Pass):
             storage_write("albedo", page_image("rgba16f", settings)),
         ]
 
-    def setup(self, setup: PassSetup) -> None:
-        self.pipeline = setup.compute("bake/lightmap_gbuffer.comp",
-                                      defines=defines(setup.settings),
-                                      push_constant_size=PUSH.size)
-        self.draws = LightmapDraws(setup.scene)
-        self.size = page_size(setup.settings)
-        self.pages = pages(setup.settings)
-
     def record(self, rec: PassRecording) -> None:
-        rec.bind(self.pipeline)
-        rec.push_constants(self.pipeline, self.draws.push(self.size, 0))
-        groups = -(-self.size // 8)
-        rec.dispatch(groups, groups, self.pages)
+        self.dispatch_pages(rec)

@@ -8,8 +8,9 @@ spherical harmonics of the incident radiance over the texel's hemisphere: xyz th
 l = 1 coefficients in x, y, z order, w the l = 0 one) and ``backface`` (r: the share of
 probe rays whose nearest surface is the back of a single-sided one; g: 1 while that share
 is at most ``backface_threshold``, 0 for a texel inside geometry, which later stages
-leave out; b: samples drawn). The paths are the reference path tracer's (``pt_integrator.glsl``). Wire
-each ``*_history`` slot to the same resource's ``.history``."""
+leave out; b: samples drawn). The paths are the reference path tracer's
+(``pt_integrator.glsl``). Wire each ``*_history`` slot to the same resource's
+``.history``."""
 
 from __future__ import annotations
 

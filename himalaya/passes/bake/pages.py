@@ -7,6 +7,8 @@ import struct
 from collections.abc import Mapping
 from typing import Any
 
+from himalaya.graph.pass_api import Pass
+from himalaya.graph.recording import PassRecording, PassSetup
 from himalaya.graph.slots import ImageSpec, Size
 
 # vertices, indices and table addresses; rows, triangles, page size, and one more word
@@ -50,3 +52,28 @@ class LightmapDraws:
 
     def push(self, page_size: int, last: int) -> bytes:
         return PUSH.pack(*self.addresses, self.rows, self.triangles, page_size, last)
+
+
+class PageComputePass(Pass):
+    """A compute pass over every texel of every page (8 x 8 groups, z the page), its
+    shader named by ``shader``; with ``draws`` its push constants reach the scene's
+    lightmapped draws."""
+
+    kind = "compute"
+    requires = ("lightmap_uvs",)
+    shader = ""
+    draws_needed = True
+
+    def setup(self, setup: PassSetup) -> None:
+        self.pipeline = setup.compute(self.shader, defines=defines(setup.settings),
+                                      push_constant_size=PUSH.size if self.draws_needed else 0)
+        self.draws = LightmapDraws(setup.scene)
+        self.size = page_size(setup.settings)
+        self.pages = pages(setup.settings)
+
+    def dispatch_pages(self, rec: PassRecording, mode: int = 0) -> None:
+        rec.bind(self.pipeline)
+        if self.draws_needed:
+            rec.push_constants(self.pipeline, self.draws.push(self.size, mode))
+        groups = -(-self.size // 8)
+        rec.dispatch(groups, groups, self.pages)
