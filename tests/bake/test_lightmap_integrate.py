@@ -46,14 +46,14 @@ def floor_scene(*extra: tuple[Mesh, np.ndarray], materials: list[Material] | Non
 
 
 def bake(vk_ctx, tmp_path, scene: SceneData, env: np.ndarray, frames: int,
-         density: float = 8.0):
+         density: float = 8.0, **integrate: object):
     from himalaya.app.renderer import Renderer
 
     prepared = prepare_lightmap_uvs(scene, LightmapUVParams(texel_density=density,
                                                             page_size=64),
                                     tmp_path / "uv2").scene
     with Renderer(prepared, BAKE, size=(16, 16), env=env, env_size=16, ctx=vk_ctx,
-                  overrides={"integrate": {"max_bounces": 4}},
+                  overrides={"integrate": {"max_bounces": 4, **integrate}},
                   settings={"aliasing": False}) as r:
         r.executor.render(frames)
         pages = range(prepared.lightmap.pages)
@@ -174,3 +174,18 @@ def test_texels_inside_a_closed_box_are_flagged(vk_ctx, tmp_path):
     back = out["backface"]
     assert (back[inside][:, 1] == 0.0).all() and back[inside][:, 0].min() > 0.9
     assert (back[outside][:, 1] == 1.0).all() and back[outside][:, 0].max() <= 0.1
+
+
+def test_a_clamp_caps_every_sample(vk_ctx, tmp_path):
+    """Under a sky of radiance 1 a sample's irradiance scatters round pi; a clamp of 0.4
+    caps each at 0.4 pi, so no texel's mean passes it, and most samples reach it: the
+    bias a clamp trades for fewer fireflies. The harmonics scale down with it."""
+    _, out = bake(vk_ctx, tmp_path, floor_scene(), SKY, frames=8, clamp=0.4)
+    mask = floor_texels(out)
+    E = out["irradiance"][mask][:, :3]
+    cap = 0.4 * np.pi
+    assert E.max() <= cap * (1 + 1e-6)
+    assert E.mean() > 0.9 * cap
+    l0 = out["sh_r"][mask][:, 3]
+    # unclamped the l = 0 term is Y0 2 pi; scaled down with the capped samples
+    assert 0.0 < l0.mean() < 0.6 * Y0 * 2 * np.pi

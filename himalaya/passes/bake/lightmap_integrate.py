@@ -42,6 +42,11 @@ class LightmapIntegrate(Pass):
         backface_threshold: float = knob(0.1, "largest share of probe rays that may see "
                                          "back faces before a texel counts as inside "
                                          "geometry", ge=0.0, le=1.0)
+        clamp: float = knob(0.0, "largest irradiance of one sample, as the radiance of a "
+                            "uniform hemisphere giving it (pi clamp); 0 keeps the bake "
+                            "unbiased (the default); a clamp trades the rare huge samples of "
+                            "caustic paths (the sun in a glossy neighbour) for a darker bias",
+                            unit="W/(sr·m²)", ge=0.0)
 
     @classmethod
     def declare(cls, params: PassParams, settings: Mapping[str, Any]) -> Sequence[Slot]:

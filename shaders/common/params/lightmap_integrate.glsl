@@ -10,6 +10,7 @@ layout(set = 2, binding = PARAMS_BINDING, std140) uniform Params {
     int rr_start;
     int target_samples;
     float backface_threshold;
+    float clamp;  // W/(sr·m²)
 } u_params;
 
 #endif
