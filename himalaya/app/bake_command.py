@@ -25,6 +25,8 @@ READ = {"lightmap_irradiance": "irradiance", "lightmap_sh_r": "sh_r", "lightmap_
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
+    from himalaya.app.cli import parse_set
+
     p = sub.add_parser("bake", help="bake the scene's lightmaps (path-traced) into KTX2 "
                                     "atlas pages and a manifest")
     p.add_argument("scene", nargs="?", help="glTF scene (.gltf/.glb); default: built-in scene")
@@ -49,6 +51,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--resume", action="store_true",
                    help="go on from the checkpoint an interrupted bake (Ctrl-C) left beside "
                         "the output folder, if it is of this scene and these settings")
+    p.add_argument("--set", dest="overrides", type=parse_set, action="append", default=[],
+                   metavar="PASS.PARAM=VALUE",
+                   help="a pass parameter, e.g. integrate.max_bounces=4 or integrate.clamp=1e5")
     p.add_argument("--shard", metavar="I/N",
                    help="bake only part I of N of the samples, into a shard file beside the "
                         "output folder (another run, GPU or machine bakes the others)")
@@ -144,7 +149,8 @@ def _bake(args: argparse.Namespace, setup: BakeSetup) -> int:
                 raise UsageError(f"the checkpoint holds {done} samples per texel; --spp "
                                  f"{args.spp} asks for no more")
             print(f"resuming after {done} of {args.spp} samples per texel")
-    with Renderer(setup.prepared, args.pipeline, size=(64, 64), env=setup.env) as r:
+    with Renderer(setup.prepared, args.pipeline, size=(64, 64), env=setup.env,
+                  overrides=_overrides(args)) as r:
         if seed is not None:
             r.executor.seed_history(seed, done)
         started = time.perf_counter()
@@ -174,7 +180,8 @@ def _bake_shard(args: argparse.Namespace, setup: BakeSetup, index: int, count: i
     first, end = sample_range(index, count, args.spp)
     if first == end:
         raise UsageError(f"--shard {index}/{count} of --spp {args.spp} holds no samples")
-    with Renderer(setup.prepared, args.pipeline, size=(64, 64), env=setup.env) as r:
+    with Renderer(setup.prepared, args.pipeline, size=(64, 64), env=setup.env,
+                  overrides=_overrides(args)) as r:
         # start at sample `first` with nothing accumulated: the shard's own samples only
         zeros = {name: np.zeros((layout.pages, layout.page_size, layout.page_size, 4),
                                 np.float32) for name in ACCUMULATING}
@@ -201,7 +208,8 @@ def _merge(args: argparse.Namespace, setup: BakeSetup) -> int:
 
     shards = read_shards(setup.out, _shard_key(setup, args), args.spp)
     # the integration only carries the merged accumulation over; the dilation runs on it
-    overrides = {"integrate": {"target_samples": args.spp}}
+    overrides = _overrides(args)
+    overrides.setdefault("integrate", {})["target_samples"] = args.spp
     with Renderer(setup.prepared, args.pipeline, size=(64, 64), env=setup.env,
                   overrides=overrides) as r:
         threshold = float(r.executor.pass_params("integrate").backface_threshold)
@@ -221,10 +229,10 @@ def _finish(args: argparse.Namespace, setup: BakeSetup, r: Any, seconds: float,
     layout = setup.prepared.lightmap
     pages = [{key: r.executor.readback(resource, layer=page)
               for resource, key in READ.items()} for page in range(layout.pages)]
-    max_bounces = int(r.executor.pass_params("integrate").max_bounces)
+    integrate = r.executor.pass_params("integrate")
     radius = int(r.executor.pass_params("dilate").radius)
     manifest = _manifest(args, setup.uv, setup.scene_hash, layout, pages, seconds, device,
-                         max_bounces, radius)
+                         int(integrate.max_bounces), float(integrate.clamp), radius)
     write_bake(setup.out, manifest, pages)
     valid = sum(p.valid_texels for p in manifest.pages)
     print(f"wrote {setup.out}: {layout.pages} page(s) of {layout.page_size}², {valid} "
@@ -233,6 +241,12 @@ def _finish(args: argparse.Namespace, setup: BakeSetup, r: Any, seconds: float,
 
 def _accumulation(r: Any, layout: Any) -> dict[str, np.ndarray]:
     return {name: _all_pages(r, name, layout.pages) for name in ACCUMULATING}
+
+
+def _overrides(args: argparse.Namespace) -> dict[str, dict[str, object]]:
+    from himalaya.app.options import parse_overrides
+
+    return parse_overrides(args.overrides)
 
 
 def _all_pages(r: Any, resource: str, pages: int) -> np.ndarray:
@@ -244,8 +258,8 @@ def _bake_key(scene_hash: str, uv: Any, args: argparse.Namespace) -> str:
     import hashlib
 
     pipeline = Path(args.pipeline).read_bytes()
-    text = json.dumps([scene_hash, uv.model_dump(), args.env,
-                       hashlib.sha256(pipeline).hexdigest()], sort_keys=True)
+    text = json.dumps([scene_hash, uv.model_dump(), args.env, sorted(args.overrides),
+                       hashlib.sha256(pipeline).hexdigest()], sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()
 
 
@@ -278,7 +292,7 @@ def _run_job(r: Any, spp: int, layout: Any) -> None:
 
 def _manifest(args: argparse.Namespace, uv: Any, scene_hash: str, layout: Any,
               pages: list[dict[str, np.ndarray]], seconds: float, device: str,
-              max_bounces: int, radius: int) -> Any:
+              max_bounces: int, clamp: float, radius: int) -> Any:
     from himalaya.scene.bake_store import (
         BakeManifest,
         BakeSettings,
@@ -307,7 +321,7 @@ def _manifest(args: argparse.Namespace, uv: Any, scene_hash: str, layout: Any,
         for p in layout.placements]
     settings = BakeSettings(spp=args.spp, texel_density=uv.texel_density,
                             padding=uv.padding, page_size=uv.page_size,
-                            max_bounces=max_bounces, dilate_radius=radius,
+                            max_bounces=max_bounces, clamp=clamp, dilate_radius=radius,
                             denoised=args.denoise)
     return BakeManifest(scene_hash=scene_hash, scene=str(args.scene or "builtin:default"),
                         settings=settings, samples=args.spp, seconds=round(seconds, 6),

@@ -43,6 +43,7 @@ class BakeSettings(_Model):
     padding: int  # texels
     page_size: int  # texels
     max_bounces: int
+    clamp: float  # W/(sr·m²); 0: unbiased
     dilate_radius: int  # texels
     denoised: bool  # the irradiance went through OIDN (the harmonics did not)
 
