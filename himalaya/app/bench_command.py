@@ -26,13 +26,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     g.add_argument("--repeat", type=int, default=200, help="compiles to time")
     g.add_argument("--format", choices=("text", "json"), default="text")
     g.set_defaults(run=run_graph)
-    from himalaya.app import bench_frame, bench_readback, bench_soak, bench_view
+    from himalaya.app import bench_bake, bench_frame, bench_readback, bench_soak, bench_view
 
     bench_frame.add_parser(bsub)
     bench_frame.add_pt_parser(bsub)
     bench_readback.add_parser(bsub)
     bench_view.add_parser(bsub)
     bench_soak.add_parser(bsub)
+    bench_bake.add_parser(bsub)
 
 
 def bench_graph(

@@ -228,3 +228,13 @@ def test_without_pyoidn_a_denoised_bake_is_refused_before_it_starts(capsys, tmp_
     code, _, err = bake(capsys, tmp_path / "x", denoise=True)
     assert code == 2 and "pip install pyoidn" in err and "--no-denoise" in err
     assert not (tmp_path / "x").exists()
+
+
+def test_bench_bake_reports_per_pass_costs(shared_ctx, capsys):  # noqa: F811
+    code = main(["bench", "bake", "--texel-density", "2", "--page-size", "128",
+                 "--frames", "2", "--warmup", "1", "--format", "json"])
+    out, _ = capsys.readouterr()
+    assert code == 0
+    result = json.loads(out.strip().splitlines()[-1])
+    assert set(result["gpu_ms"]) == {"coverage", "gbuffer", "integrate", "dilate"}
+    assert result["texels"] > 0 and result["texel_samples_per_s"] > 0
