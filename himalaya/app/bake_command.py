@@ -83,9 +83,9 @@ def run(args: argparse.Namespace) -> int:
     if args.shard and args.merge:
         raise UsageError("--shard bakes one part, --merge puts the parts together: one at "
                          "a time")
+    setup = _setup(args)
     if args.denoise and not args.shard:
         _check_denoiser()  # before the bake, not after it
-    setup = _setup(args)
     if args.merge:
         return _merge(args, setup)
     if args.shard:
