@@ -4,12 +4,16 @@
 # settings lightmap_pages and lightmap_page_size. Then, per iteration: every lightmapped
 # triangle's conservative texel coverage, the texel G-buffer, one path-traced sample per
 # texel accumulated into the history, and the dilation of what has accumulated into the
-# gutters, which the application reads after the last iteration.
+# gutters, which the application reads after the last iteration. The display image
+# (the viewer's, and `himalaya render`'s PNG) is the irradiance as a white Lambertian
+# surface would show it (1/pi of it: -1.65 EV), exposed like the scene; page 0 of it.
 pipeline: bake
 description: Lightmap atlas pages of a static scene, path-traced on the GPU.
 # the lightmap UV knobs (himalaya.scene.lightmap.params.LightmapUVParams): texels per
 # metre on a mesh's largest instance, texels between charts, the pages' size in texels
 settings: {lightmap_texel_density: 16.0, lightmap_padding: 2, lightmap_page_size: 1024}
+resources:
+  lightmap_display: {size: {of: lightmap_irradiance}}  # a page, not the window
 passes:
   coverage:
     type: lightmap_coverage
@@ -33,5 +37,10 @@ passes:
             sh_r: lm_sh_r, sh_g: lm_sh_g, sh_b: lm_sh_b}
     writes: {irradiance_out: lightmap_irradiance, sh_r_out: lightmap_sh_r,
              sh_g_out: lightmap_sh_g, sh_b_out: lightmap_sh_b}
-outputs: [lightmap_irradiance, lightmap_sh_r, lightmap_sh_g, lightmap_sh_b, lm_normal,
-          lm_albedo, lm_tangent, lm_backface]
+  display:
+    type: tonemap
+    params: {exposure: -1.65}
+    reads: {color: lightmap_irradiance@layer0}  # page 0
+    writes: {ldr: lightmap_display}
+outputs: [lightmap_display, lightmap_irradiance, lightmap_sh_r, lightmap_sh_g, lightmap_sh_b,
+          lm_normal, lm_albedo, lm_tangent, lm_backface]

@@ -84,7 +84,8 @@ def integrate_plan(features: frozenset[str]):
 
 def test_integration_accumulates_in_temporal_page_images():
     p = integrate_plan(frozenset({"lightmap_uvs", "ray_tracing"}))
-    assert [x.name for x in p.passes] == ["coverage", "gbuffer", "integrate", "dilate"]
+    assert [x.name for x in p.passes] == ["coverage", "gbuffer", "integrate", "dilate",
+                                          "display"]
     for name in ("lm_irradiance", "lm_sh_r", "lm_sh_g", "lm_sh_b", "lm_backface"):
         r = p.resource(name)
         assert (r.lifetime, r.format, r.width, r.layers) == ("temporal", "rgba32f", 64, 2)
@@ -106,10 +107,12 @@ def test_the_shipped_bake_pipeline():
     p = compile_plan(bake, CompileOptions(
         viewport=(16, 16), features=frozenset({"lightmap_uvs", "ray_tracing"}),
         settings={"scene_draws": 4, "lightmap_pages": 1, "lightmap_page_size": 256}))
-    assert [x.name for x in p.passes] == ["coverage", "gbuffer", "integrate", "dilate"]
-    assert [x.level for x in p.passes] == [0, 1, 2, 3]
-    assert p.outputs[:4] == ("lightmap_irradiance", "lightmap_sh_r", "lightmap_sh_g",
-                             "lightmap_sh_b")
+    assert [x.name for x in p.passes] == ["coverage", "gbuffer", "integrate", "dilate",
+                                          "display"]
+    assert [x.level for x in p.passes] == [0, 1, 2, 3, 4]
+    assert p.outputs[:5] == ("lightmap_display", "lightmap_irradiance", "lightmap_sh_r",
+                             "lightmap_sh_g", "lightmap_sh_b")
+    assert p.role_resource("display_input") == "lightmap_irradiance"
     # the dilated pages are made afresh from the accumulation every iteration
     assert p.resource("lightmap_irradiance").lifetime != "temporal"
     assert p.resource("lm_irradiance").lifetime == "temporal"

@@ -138,15 +138,23 @@ def test_render_runs_the_bake_pipeline_preparing_lightmap_uvs(shared_ctx, capsys
     with lightmap UVs, with the knobs from the settings."""
     from himalaya.app.bake_command import BAKE_PIPELINE
 
-    out = tmp_path / "atlas.npy"
+    out = tmp_path / "atlas.exr"  # the display pass's input: the irradiance pages
     code = main(["render", "--pipeline", str(BAKE_PIPELINE), "--output", str(out),
                  "--spp", "1", "--set", "settings.lightmap_page_size=128",
                  "--set", "settings.lightmap_texel_density=2"])
     capsys.readouterr()
-    assert code == 0
-    atlas = np.load(out)
-    assert atlas.shape == (128, 128, 4) and np.isfinite(atlas).all()
-    assert (atlas[..., 3] > 0).sum() > 1000  # texels with a sample of their own
+    assert code == 0 and out.exists()
+    png = tmp_path / "atlas.png"  # what the viewer shows: exposed like the scene
+    assert main(["render", "--pipeline", str(BAKE_PIPELINE), "--output", str(png),
+                 "--spp", "1", "--set", "settings.lightmap_page_size=128",
+                 "--set", "settings.lightmap_texel_density=2"]) == 0
+    capsys.readouterr()
+    from PIL import Image
+
+    shown = np.asarray(Image.open(png))
+    assert shown.shape[:2] == (128, 128)  # a page, whatever the window
+    lit = shown[..., :3].max(axis=-1)
+    assert (lit > 0).mean() > 0.2 and (lit < 255).mean() > 0.5  # neither black nor blown
 
 
 def test_an_interrupted_bake_resumes_to_the_uninterrupted_result(shared_ctx, capsys,  # noqa: F811
@@ -236,5 +244,5 @@ def test_bench_bake_reports_per_pass_costs(shared_ctx, capsys):  # noqa: F811
     out, _ = capsys.readouterr()
     assert code == 0
     result = json.loads(out.strip().splitlines()[-1])
-    assert set(result["gpu_ms"]) == {"coverage", "gbuffer", "integrate", "dilate"}
+    assert set(result["gpu_ms"]) == {"coverage", "gbuffer", "integrate", "dilate", "display"}
     assert result["texels"] > 0 and result["texel_samples_per_s"] > 0
