@@ -39,16 +39,18 @@ class EnvironmentTable:
         return luminance(equirect)[i, j] * self.pdf_scale
 
     def sample(self, xi: np.ndarray) -> np.ndarray:
-        """Directions for uniform samples xi (..., 2): the reference for the GPU sampler."""
-        i = np.clip(np.searchsorted(self.marginal_cdf, xi[..., 0], side="right") - 1,
+        """Directions (..., 3) for uniform samples xi (..., 2) in [0, 1): the reference
+        for the GPU sampler."""
+        xi = np.asarray(xi, np.float64)
+        flat = xi.reshape(-1, 2)
+        i = np.clip(np.searchsorted(self.marginal_cdf, flat[:, 0], side="right") - 1,
                     0, self.height - 1)
-        row = self.conditional_cdf[i]
-        j = np.array([np.searchsorted(r, x, side="right") - 1
-                      for r, x in zip(np.atleast_2d(row), np.ravel(xi[..., 1]), strict=True)])
-        j = np.clip(j.reshape(np.shape(i)), 0, self.width - 1)
+        j = np.array([np.searchsorted(self.conditional_cdf[r], x, side="right") - 1
+                      for r, x in zip(i, flat[:, 1], strict=True)], dtype=np.int64)
+        j = np.clip(j, 0, self.width - 1)
         u = (j + 0.5) / self.width
         v = (i + 0.5) / self.height
-        return equirect_to_direction(u, v)
+        return equirect_to_direction(u, v).reshape(*xi.shape[:-1], 3)
 
 
 def luminance(rgb: np.ndarray) -> np.ndarray:

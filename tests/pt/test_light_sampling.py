@@ -66,3 +66,15 @@ def test_emitters_by_power():
     area = 4.0  # 1 m plane scaled by 2
     assert abs(table.total_power - 10.0 * area * np.pi) < 1e-3
     assert table.cdf[-1] == 1.0
+
+
+def test_samples_keep_the_shape_of_their_inputs():
+    rng = np.random.default_rng(5)
+    env = rng.random((8, 16, 3)).astype(np.float32)
+    table = environment_table(env)
+    xi = rng.random((2, 3, 2))
+    d = table.sample(xi)
+    assert d.shape == (2, 3, 3)
+    np.testing.assert_allclose(d.reshape(-1, 3), table.sample(xi.reshape(-1, 2)))
+    assert table.sample(np.array([0.5, 0.5])).shape == (3,)
+    np.testing.assert_allclose(np.linalg.norm(d, axis=-1), 1.0, atol=1e-12)
