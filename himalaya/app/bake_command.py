@@ -132,7 +132,6 @@ def _setup(args: argparse.Namespace) -> BakeSetup:
 
 
 def _bake(args: argparse.Namespace, setup: BakeSetup) -> int:
-    from himalaya.app.renderer import Renderer
     from himalaya.scene.bake_store import checkpoint_path, read_checkpoint, write_checkpoint
 
     layout = setup.prepared.lightmap
@@ -149,8 +148,7 @@ def _bake(args: argparse.Namespace, setup: BakeSetup) -> int:
                 raise UsageError(f"the checkpoint holds {done} samples per texel; --spp "
                                  f"{args.spp} asks for no more")
             print(f"resuming after {done} of {args.spp} samples per texel")
-    with Renderer(setup.prepared, args.pipeline, size=(64, 64), env=setup.env,
-                  overrides=_overrides(args)) as r:
+    with _renderer(args, setup) as r:
         if seed is not None:
             r.executor.seed_history(seed, done)
         started = time.perf_counter()
@@ -174,14 +172,12 @@ def _bake(args: argparse.Namespace, setup: BakeSetup) -> int:
 
 def _bake_shard(args: argparse.Namespace, setup: BakeSetup, index: int, count: int) -> int:
     from himalaya.app.bake_shards import Shard, sample_range, shard_file, write_shard
-    from himalaya.app.renderer import Renderer
 
     layout = setup.prepared.lightmap
     first, end = sample_range(index, count, args.spp)
     if first == end:
         raise UsageError(f"--shard {index}/{count} of --spp {args.spp} holds no samples")
-    with Renderer(setup.prepared, args.pipeline, size=(64, 64), env=setup.env,
-                  overrides=_overrides(args)) as r:
+    with _renderer(args, setup) as r:
         # start at sample `first` with nothing accumulated: the shard's own samples only
         zeros = {name: np.zeros((layout.pages, layout.page_size, layout.page_size, 4),
                                 np.float32) for name in ACCUMULATING}
@@ -204,14 +200,12 @@ def _merge(args: argparse.Namespace, setup: BakeSetup) -> int:
     import shutil
 
     from himalaya.app.bake_shards import merge, read_shards, shards_dir
-    from himalaya.app.renderer import Renderer
 
     shards = read_shards(setup.out, _shard_key(setup, args), args.spp)
     # the integration only carries the merged accumulation over; the dilation runs on it
     overrides = _overrides(args)
     overrides.setdefault("integrate", {})["target_samples"] = args.spp
-    with Renderer(setup.prepared, args.pipeline, size=(64, 64), env=setup.env,
-                  overrides=overrides) as r:
+    with _renderer(args, setup, overrides) as r:
         threshold = float(r.executor.pass_params("integrate").backface_threshold)
         r.executor.seed_history(merge(shards, threshold), args.spp)
         r.executor.render(1)
@@ -227,16 +221,43 @@ def _finish(args: argparse.Namespace, setup: BakeSetup, r: Any, seconds: float,
     from himalaya.scene.bake_store import write_bake
 
     layout = setup.prepared.lightmap
-    pages = [{key: r.executor.readback(resource, layer=page)
-              for resource, key in READ.items()} for page in range(layout.pages)]
+    pages, masks = [], []
+    for page in range(layout.pages):
+        images = {key: r.executor.readback(resource, layer=page)
+                  for resource, key in READ.items()}
+        covered, valid = texel_masks(images.pop("backface"))
+        normal = images.pop("normal")
+        if args.denoise:
+            from himalaya.scene.lightmap.denoise_atlas import denoise_page
+
+            images["irradiance"] = denoise_page(images["irradiance"], normal, covered)
+        pages.append(images)
+        masks.append((int(covered.sum()), int(valid.sum())))
     integrate = r.executor.pass_params("integrate")
     radius = int(r.executor.pass_params("dilate").radius)
-    manifest = _manifest(args, setup.uv, setup.scene_hash, layout, pages, seconds, device,
-                         int(integrate.max_bounces), float(integrate.clamp), radius)
+    manifest = _manifest(args, setup.uv, setup.scene_hash, layout, pages, masks, seconds,
+                         device, int(integrate.max_bounces), float(integrate.clamp), radius)
     write_bake(setup.out, manifest, pages)
     valid = sum(p.valid_texels for p in manifest.pages)
     print(f"wrote {setup.out}: {layout.pages} page(s) of {layout.page_size}², {valid} "
           f"texels, {args.spp} samples per texel in {seconds:.1f} s")
+
+
+def _renderer(args: argparse.Namespace, setup: BakeSetup,
+              overrides: dict[str, dict[str, object]] | None = None) -> Any:
+    """The bake pipeline on the prepared scene (the viewport does not matter: the
+    images are pages)."""
+    from himalaya.app.renderer import Renderer
+
+    return Renderer(setup.prepared, args.pipeline, size=(64, 64), env=setup.env,
+                    overrides=_overrides(args) if overrides is None else overrides)
+
+
+def texel_masks(backface: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(covered, valid) of a page from its back-face image: r the back-face share, g 1
+    for a texel that counts (on a surface, not inside geometry); zero where no surface."""
+    valid = backface[..., 1] > 0.5
+    return valid | (backface[..., 0] > 0.0), valid
 
 
 def _accumulation(r: Any, layout: Any) -> dict[str, np.ndarray]:
@@ -269,30 +290,21 @@ def _shard_key(setup: BakeSetup, args: argparse.Namespace) -> str:
 
 
 def _run_job(r: Any, spp: int, layout: Any) -> None:
-    from tqdm import tqdm
-
     from himalaya.graph.executor import Job
 
     texels = sum(p.width * p.height for p in layout.placements if p is not None)
-    run = r.executor.start(Job(spp, name="bake"))
-    with tqdm(total=spp, desc="bake", unit="spp", disable=not sys.stderr.isatty(),
-              leave=False) as bar:
-        try:
-            while run.step():
-                bar.update(1)
-                rate = run.rate()
-                if rate is not None:
-                    bar.set_postfix_str(f"{rate * texels / 1e6:.2f} Mtexel·samples/s")
-            bar.update(spp - bar.n)
-            run.finish()
-        except BaseException:
-            run.cancel()
-            raise
+
+    def rate(run: Any) -> str | None:
+        per_s = run.rate()
+        return None if per_s is None else f"{per_s * texels / 1e6:.2f} Mtexel·samples/s"
+
+    r.executor.run(Job(spp, name="bake"), progress=sys.stderr.isatty(), describe=rate)
 
 
 def _manifest(args: argparse.Namespace, uv: Any, scene_hash: str, layout: Any,
-              pages: list[dict[str, np.ndarray]], seconds: float, device: str,
-              max_bounces: int, clamp: float, radius: int) -> Any:
+              pages: list[dict[str, np.ndarray]], masks: list[tuple[int, int]],
+              seconds: float, device: str, max_bounces: int, clamp: float,
+              radius: int) -> Any:
     from himalaya.scene.bake_store import (
         BakeManifest,
         BakeSettings,
@@ -302,20 +314,11 @@ def _manifest(args: argparse.Namespace, uv: Any, scene_hash: str, layout: Any,
         page_format,
     )
 
-    records = []
-    for index, images in enumerate(pages):
-        backface = images.pop("backface")
-        normal = images.pop("normal")
-        valid = backface[..., 1] > 0.5
-        covered = valid | (backface[..., 0] > 0.0)
-        if args.denoise:
-            from himalaya.scene.lightmap.denoise_atlas import denoise_page
-
-            images["irradiance"] = denoise_page(images["irradiance"], normal, covered)
-        records.append(PageRecord(index=index, files=page_files(index),
-                                  format=page_format(images, args.format),
-                                  covered_texels=int(covered.sum()),
-                                  valid_texels=int(valid.sum())))
+    records = [PageRecord(index=index, files=page_files(index),
+                          format=page_format(images, args.format), covered_texels=covered,
+                          valid_texels=valid)
+               for index, (images, (covered, valid)) in enumerate(zip(pages, masks,
+                                                                      strict=True))]
     placements = [None if p is None else PlacementRecord(
         instance=p.instance, page=p.page, x=p.x, y=p.y, width=p.width, height=p.height)
         for p in layout.placements]

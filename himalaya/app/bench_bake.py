@@ -23,7 +23,7 @@ def add_parser(bsub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from himalaya.app.bake_command import BAKE_PIPELINE
+    from himalaya.app.bake_command import BAKE_PIPELINE, texel_masks
     from himalaya.app.bench_frame import bench_frame
     from himalaya.app.renderer import Renderer
 
@@ -38,7 +38,7 @@ def run(args: argparse.Namespace) -> int:
         result = bench_frame(r, args.frames, args.warmup)
         layout = r.scene.lightmap
         assert layout is not None
-        valid = sum(int((r.executor.readback("lm_backface", layer=page)[..., 1] > 0.5).sum())
+        valid = sum(int(texel_masks(r.executor.readback("lm_backface", layer=page))[1].sum())
                     for page in range(layout.pages))
     gpu = result["gpu_ms"]
     assert isinstance(gpu, dict)

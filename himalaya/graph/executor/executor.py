@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import logging
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -187,10 +187,12 @@ class Executor:
         """Begin ``job``: step it from a loop of your own (see himalaya.graph.executor.jobs)."""
         return JobRun(self, job)
 
-    def run(self, job: Job, *, progress: bool = True) -> JobRun:
-        """Run ``job`` to the end, with a progress bar (iterations per second, ETA) on
-        stderr unless ``progress`` is off; sinks are written as iterations finish."""
-        return run_to_end(self.start(job), progress=progress)
+    def run(self, job: Job, *, progress: bool = True,
+            describe: Callable[[JobRun], str | None] | None = None) -> JobRun:
+        """Run ``job`` to the end, with a progress bar (iterations per second, ETA and
+        ``describe``'s text) on stderr unless ``progress`` is off; sinks are written as
+        iterations finish."""
+        return run_to_end(self.start(job), progress=progress, describe=describe)
 
     def finish_persistent(self) -> None:
         """The persistent images this plan makes are made: once the frame is done, the

@@ -175,10 +175,12 @@ class JobRun:
         self._pending = keep
 
 
-def run_to_end(run: JobRun, *, progress: bool) -> JobRun:
+def run_to_end(run: JobRun, *, progress: bool,
+               describe: Callable[[JobRun], str | None] | None = None) -> JobRun:
     """Step ``run`` to its end and finish it, with a tqdm bar unless ``progress`` is off;
-    on any failure (a sink's included) the rest is cancelled. An open-ended job has no
-    end to run to: it is cancelled and refused (ValueError)."""
+    on any failure (a sink's included) the rest is cancelled. ``describe``: text for the
+    bar after each step (a job's own rate, say), None for none yet. An open-ended job has
+    no end to run to: it is cancelled and refused (ValueError)."""
     from tqdm import tqdm
 
     n = run.job.iterations
@@ -190,6 +192,9 @@ def run_to_end(run: JobRun, *, progress: bool) -> JobRun:
         try:
             while run.step():
                 bar.update(1)
+                text = describe(run) if describe is not None else None
+                if text is not None:
+                    bar.set_postfix_str(text)
             bar.update(n - bar.n)
             run.finish()
         except BaseException:
