@@ -45,14 +45,16 @@ def prepare_lightmap_uvs(
     """Lightmap UVs for every mesh the scene's instances use, and the pages' layout."""
     params = params or LightmapUVParams()
     limit = params.page_size - 2 * params.padding
-    world_areas = [_world_area(scene.meshes[i.mesh], i.transform) for i in scene.instances]
+    largest_area: dict[int, float] = {}  # per mesh: the world area of its largest instance
+    for inst in scene.instances:
+        area = _world_area(scene.meshes[inst.mesh], inst.transform)
+        largest_area[inst.mesh] = max(area, largest_area.get(inst.mesh, 0.0))
     meshes = list(scene.meshes)
     sizes: dict[int, tuple[int, int]] = {}
     unwrapped: list[int] = []
     density = [0.0] * len(scene.meshes)
-    for m in sorted({i.mesh for i in scene.instances}):
+    for m, largest in sorted(largest_area.items()):
         mesh = scene.meshes[m]
-        largest = max(a for a, i in zip(world_areas, scene.instances, strict=True) if i.mesh == m)
         if largest <= 0.0:
             continue
         if _keeps_file_uvs(mesh):
