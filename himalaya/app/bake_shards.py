@@ -11,8 +11,6 @@ the key of its scene, settings and pipeline.
 
 from __future__ import annotations
 
-import io
-import json
 import logging
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from himalaya.app.errors import UsageError
-from himalaya.rhi.cache_files import read_verified, write_atomic
+from himalaya.scene.bake_store import read_accumulation, write_accumulation
 
 log = logging.getLogger("himalaya.bake")
 
@@ -65,13 +63,10 @@ class Shard:
 
 
 def write_shard(path: Path, key: str, shard: Shard) -> None:
-    meta = {"version": SHARD_VERSION, "key": key, "index": shard.index, "count": shard.count,
-            "first": shard.first, "samples": shard.samples, "seconds": shard.seconds,
-            "device": shard.device}
-    buf = io.BytesIO()
-    np.savez(buf, meta=np.frombuffer(json.dumps(meta).encode(), np.uint8), **shard.images)
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    write_atomic(path, buf.getvalue())
+    write_accumulation(path, {
+        "version": SHARD_VERSION, "key": key, "index": shard.index, "count": shard.count,
+        "first": shard.first, "samples": shard.samples, "seconds": shard.seconds,
+        "device": shard.device}, shard.images)
 
 
 def read_shards(folder: Path, key: str, spp: int) -> list[Shard]:
@@ -81,12 +76,10 @@ def read_shards(folder: Path, key: str, spp: int) -> list[Shard]:
         raise UsageError(f"no shards in {shards_dir(folder)}: bake them with --shard I/N")
     shards = []
     for path in found:
-        payload = read_verified(path)
-        if payload is None:
-            raise UsageError(f"{path} is damaged: bake that shard again")
-        with np.load(io.BytesIO(payload), allow_pickle=False) as z:
-            meta = json.loads(bytes(z["meta"]).decode())
-            images = {name: z[name] for name in z.files if name != "meta"}
+        try:
+            meta, images = read_accumulation(path)
+        except ValueError as e:
+            raise UsageError(f"{path}: {e}; bake that shard again") from None
         if meta.get("version") != SHARD_VERSION or meta.get("key") != key:
             raise UsageError(f"{path} is of another bake (scene, settings, pipeline or "
                              "--spp): bake it again with these settings")

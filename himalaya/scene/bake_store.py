@@ -199,39 +199,55 @@ def checkpoint_path(folder: Path) -> Path:
     return folder.parent / f".{folder.name}.checkpoint"
 
 
-def write_checkpoint(path: Path, key: str, samples: int, seconds: float,
-                     images: dict[str, np.ndarray]) -> None:
-    """``images``: the accumulating resources, (pages, h, w, 4) float32 each."""
+def write_accumulation(path: Path, meta: dict[str, object],
+                       images: dict[str, np.ndarray]) -> None:
+    """A sealed .npz of accumulating images, (pages, h, w, 4) float32 each, and ``meta``
+    (JSON): what a checkpoint and a shard hold."""
     import io
 
     from himalaya.rhi.cache_files import write_atomic
 
     buf = io.BytesIO()
-    meta = json.dumps({"version": CHECKPOINT_VERSION, "key": key, "samples": samples,
-                       "seconds": seconds})
-    np.savez(buf, meta=np.frombuffer(meta.encode(), np.uint8), **images)
+    np.savez(buf, meta=np.frombuffer(json.dumps(meta).encode(), np.uint8), **images)
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
     write_atomic(path, buf.getvalue())
+
+
+def read_accumulation(path: Path) -> tuple[dict, dict[str, np.ndarray]]:
+    """(meta, images) of a file ``write_accumulation`` wrote; ValueError saying why it
+    cannot be used (damaged, not such a file)."""
+    import io
+
+    from himalaya.rhi.cache_files import read_verified
+
+    payload = read_verified(path)
+    if payload is None:
+        raise ValueError("it is damaged")
+    try:
+        with np.load(io.BytesIO(payload), allow_pickle=False) as z:
+            meta = json.loads(bytes(z["meta"]).decode())
+            images = {name: z[name] for name in z.files if name != "meta"}
+    except (KeyError, OSError, ValueError) as e:
+        raise ValueError(f"it cannot be read ({e})") from None
+    return meta, images
+
+
+def write_checkpoint(path: Path, key: str, samples: int, seconds: float,
+                     images: dict[str, np.ndarray]) -> None:
+    """``images``: the accumulating resources, (pages, h, w, 4) float32 each."""
+    write_accumulation(path, {"version": CHECKPOINT_VERSION, "key": key, "samples": samples,
+                              "seconds": seconds}, images)
 
 
 def read_checkpoint(path: Path, key: str) -> tuple[int, float, dict[str, np.ndarray]] | None:
     """(samples, seconds, images) of the checkpoint if it is whole and of this bake
     (``key``: scene, settings, pipeline); otherwise None, saying why."""
-    import io
-
-    from himalaya.rhi.cache_files import read_verified
-
     if not Path(path).exists():
         return None
-    payload = read_verified(path)
-    if payload is None:
-        log.warning("checkpoint %s is damaged; baking from the start", path)
-        return None
     try:
-        with np.load(io.BytesIO(payload), allow_pickle=False) as z:
-            meta = json.loads(bytes(z["meta"]).decode())
-            images = {name: z[name] for name in z.files if name != "meta"}
-    except (KeyError, ValueError, OSError) as e:
-        log.warning("checkpoint %s cannot be read (%s); baking from the start", path, e)
+        meta, images = read_accumulation(path)
+    except ValueError as e:
+        log.warning("checkpoint %s: %s; baking from the start", path, e)
         return None
     if meta.get("version") != CHECKPOINT_VERSION or meta.get("key") != key:
         log.warning("checkpoint %s is of another bake (scene, settings or pipeline); "
