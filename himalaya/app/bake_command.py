@@ -7,7 +7,7 @@ import argparse
 import json
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
@@ -319,9 +319,8 @@ def _manifest(args: argparse.Namespace, uv: Any, scene_hash: str, layout: Any,
                           valid_texels=valid)
                for index, (images, (covered, valid)) in enumerate(zip(pages, masks,
                                                                       strict=True))]
-    placements = [None if p is None else PlacementRecord(
-        instance=p.instance, page=p.page, x=p.x, y=p.y, width=p.width, height=p.height)
-        for p in layout.placements]
+    placements = [None if p is None else PlacementRecord(**asdict(p))
+                  for p in layout.placements]
     settings = BakeSettings(spp=args.spp, texel_density=uv.texel_density,
                             padding=uv.padding, page_size=uv.page_size,
                             max_bounces=max_bounces, clamp=clamp, dilate_radius=radius,
