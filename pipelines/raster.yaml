@@ -1,12 +1,16 @@
 # The real-time path: GPU-culled indirect draws, depth+normal prepass with MSAA, cascaded
-# shadows of the sun, Forward+ light tiles, forward PBR lighting with IBL, resolves and
-# the skybox in compute,
-# exposure and ACES tonemapping. Passes a scene does not call for are culled with a reason.
+# shadows of the sun, Forward+ light tiles, forward PBR lighting with IBL (or, where the
+# scene has a bake, `himalaya bake`, its lightmaps and reflection probes), resolves and
+# the skybox in compute, exposure and ACES tonemapping. Passes a scene does not call for
+# are culled with a reason.
 pipeline: raster
 description: Forward rendering of a glTF scene, lit physically and shadowed by the sun.
 settings:
   msaa: 4             # samples of the colour and depth targets: 1, 2, 4 or 8
   shadow_cascades: 4  # depth layers of the shadow map (1-4)
+# the scene's bake, which the application puts into the persistent store when it finds
+# one (by the scene's content hash); without one the passes reading it are culled
+imports: [baked_irradiance, baked_sh_r, baked_sh_g, baked_sh_b, baked_probes]
 passes:
   cull:
     type: gpu_cull
@@ -40,8 +44,16 @@ passes:
     writes: {grid: light_grid}
   forward:
     type: forward
+    when: not lightmapped
     reads: {commands: camera_draws, depth: depth_ms, shadow_map: shadow_map,
             cascades: cascades, light_grid: light_grid}
+    writes: {color: hdr_ms}
+  forward_baked:  # forward, its indirect light from the bake
+    type: forward_baked
+    params: {probe_blend: 0.5, specular_occlusion: 1.0}
+    reads: {commands: camera_draws, depth: depth_ms, shadow_map: shadow_map,
+            cascades: cascades, light_grid: light_grid, irradiance: baked_irradiance,
+            sh_r: baked_sh_r, sh_g: baked_sh_g, sh_b: baked_sh_b, probes: baked_probes}
     writes: {color: hdr_ms}
   transparent:
     type: forward_transparent

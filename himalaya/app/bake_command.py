@@ -474,6 +474,10 @@ def _manifest(args: argparse.Namespace, uv: Any, scene_hash: str, layout: Any,
                             padding=uv.padding, page_size=uv.page_size,
                             max_bounces=max_bounces, clamp=clamp, dilate_radius=radius,
                             denoised=args.denoise)
+    from himalaya.scene.environment import environment_identity
+
+    env = None if args.env == "none" else args.env
     return BakeManifest(scene_hash=scene_hash, scene=str(args.scene or "builtin:default"),
+                        environment=environment_identity(env),
                         settings=settings, samples=args.spp, seconds=round(seconds, 6),
                         device=device, pages=records, placements=placements)

@@ -77,7 +77,7 @@ def path_tracing_renderer(args: argparse.Namespace,
 
     env = None if args.env == "none" else args.env
     with Renderer(args.scene, args.pipeline, size=args.size, env=env, camera=args.camera,
-                  overrides=overrides) as r:
+                  overrides=overrides, bake=args.bake) as r:
         if r.path_tracer() is None:
             raise UsageError(f"{args.pipeline} has no path-tracing pass")
         yield r
@@ -185,7 +185,7 @@ def run(args: argparse.Namespace) -> int:
             compose, before_frame = stack.enter_context(_demo_ui(args.size))
         r = stack.enter_context(Renderer(
             scene, args.pipeline, size=args.size, env=env, camera=args.camera,
-            overrides=parse_overrides(args.overrides), compose=compose))
+            overrides=parse_overrides(args.overrides), compose=compose, bake=args.bake))
         if args.ui:
             from himalaya.passes.ui.imgui_backend import shutdown
 

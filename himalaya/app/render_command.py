@@ -25,6 +25,11 @@ def add_scene_render_arguments(p: argparse.ArgumentParser) -> None:
                    help="environment: an equirect .hdr, 'sky' (procedural daylight) or 'none'")
     p.add_argument("--set", dest="overrides", type=parse_set, action="append", default=[],
                    metavar="PASS.PARAM=VALUE")
+    p.add_argument("--bake", default="auto", metavar="auto|none|DIR",
+                   help="the scene's bake (himalaya bake) for a pipeline that reads one: "
+                        "'auto' finds it by the scene's content hash in "
+                        "$XDG_CACHE_HOME/himalaya/bake, 'none' renders without, or a "
+                        "bake folder (--out of himalaya bake)")
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -49,7 +54,7 @@ def open_renderer(args: argparse.Namespace) -> Renderer:
 
     env = None if args.env == "none" else args.env
     return Renderer(args.scene, args.pipeline, size=args.size, env=env, camera=args.camera,
-                    overrides=parse_overrides(args.overrides))
+                    overrides=parse_overrides(args.overrides), bake=args.bake)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -65,19 +65,26 @@ class Renderer:
         present: bool = False,
         compose: Callable[[PipelineDoc], PipelineDoc] | None = None,
         random_order_seed: int | None = None,
+        bake: str | Path = "auto",
     ) -> None:
         """``present``: the pipeline's first output is a swapchain image (the viewer);
         ``compose``: turns each loaded pipeline file into the document compiled (the
         viewer appends its overlay and image picker); ``random_order_seed``: passes of
-        one level in a random order (CompileOptions), for tests."""
+        one level in a random order (CompileOptions), for tests; ``bake``: where a
+        pipeline that reads a bake finds the scene's (``auto``: the cache's folder for
+        the scene's content hash; ``none``: without one; else a folder)."""
         from himalaya.app.headless import open_context
         from himalaya.scene.gpu.gpu_scene import GpuScene
         from himalaya.scene.gpu.textures import SceneTextures
 
         cli_settings = dict((overrides or {}).get("settings", {}))  # --set settings.X=V
         wanted = {**cli_settings, **(settings or {})}
-        self.scene = with_probes(_with_lightmap_uvs(load_scene(scene), pipeline, wanted),
-                                  pipeline, wanted)
+        loaded = load_scene(scene)
+        self.baked = _find_bake(loaded, pipeline, env, bake)
+        if self.baked is not None:
+            loaded = self.baked.scene
+        self.scene = with_probes(_with_lightmap_uvs(loaded, pipeline, wanted), pipeline,
+                                 wanted)
         self._stack = contextlib.ExitStack()
         self.ctx = ctx if ctx is not None else self._stack.enter_context(open_context())
         self.size = size
@@ -85,6 +92,7 @@ class Renderer:
         self.gpu_scene = GpuScene(self.ctx, self.scene, self._textures)
         self.ibl = None
         self.pt_scene = None
+        self._baked_light: Any = None
         self.sun: Light | None = None
         self._equirect: np.ndarray | None = None
         self._env_mean = 0.0  # the environment's mean radiance, for metering
@@ -99,6 +107,15 @@ class Renderer:
             # (a bake's texel G-buffer): no other Renderer's scene shares it
             settings = {**(settings or {}), "scene_draws": self.gpu_scene.draw_count,
                         "scene_token": uuid.uuid4().hex}
+            if self.baked is not None:
+                from himalaya.app.baked_scene import BAKE_FEATURE
+                from himalaya.graph.executor.store import PersistentStore
+                from himalaya.scene.gpu.baked_light import BakedLight
+
+                self._baked_light = BakedLight(self.ctx, self.baked.bake,
+                                               PersistentStore.of(self.ctx))
+                features.add(BAKE_FEATURE)
+                settings.update(self.baked.settings())
             if self.scene.lightmap is not None:  # what the lightmap passes size pages by
                 settings["lightmap_pages"] = self.scene.lightmap.pages
                 settings["lightmap_page_size"] = self.scene.lightmap.page_size
@@ -291,8 +308,12 @@ class Renderer:
         doc = load_pipeline(pipeline)
         if self._compose is not None:
             doc = self._compose(doc)
-        # one compile serves the question below and the executor
-        plan = self._cache.get(doc, self._options)
+        # one compile serves the question below and the executor (which compiles
+        # against its store's contents: the imported bake)
+        from himalaya.graph.executor.store import PersistentStore
+
+        stored = PersistentStore.of(self.ctx).stored()
+        plan = self._cache.get(doc, replace(self._options, stored=stored))
         if self.pt_scene is None and any(p.kind == "ray_tracing" for p in plan.passes):
             from himalaya.scene.gpu.pt_scene import PtScene
 
@@ -360,11 +381,32 @@ class Renderer:
         if self.ibl is not None:
             self.ibl.destroy(self.ctx)
             self.ibl = None
+        if getattr(self, "_baked_light", None) is not None:
+            self._baked_light.release()
+            self._baked_light = None
         if getattr(self, "gpu_scene", None) is not None:
             self.gpu_scene.destroy()
             self.gpu_scene = None  # type: ignore[assignment]
         self._textures.destroy()
 
+
+
+def _find_bake(scene: SceneData, pipeline: str | Path, env: Any, bake: str | Path) -> Any:
+    """The scene's bake (BakedScene) where the pipeline reads one and ``bake`` allows it;
+    a scene already laid out for lightmaps (the bake's own) keeps its layout."""
+    if str(bake) == "none" or scene.lightmap is not None:
+        return None
+    from himalaya.app.baked_scene import find_bake, pipeline_reads_bake
+
+    if not pipeline_reads_bake(pipeline):
+        return None
+    from himalaya.scene.environment import environment_identity
+
+    try:
+        identity = environment_identity(env)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    return find_bake(scene, identity, None if str(bake) == "auto" else bake)
 
 
 def _required_features(pipeline: str | Path) -> tuple[Any, frozenset[str]] | None:

@@ -52,7 +52,8 @@ def _interactive(args: argparse.Namespace) -> int:
     options = ViewerOptions(
         scene=args.scene, pipeline=args.pipeline,
         env=None if args.env == "none" else args.env, size=args.size, camera=args.camera,
-        overrides=parse_overrides(args.overrides), vsync=args.vsync, watch=args.watch)
+        overrides=parse_overrides(args.overrides), vsync=args.vsync, watch=args.watch,
+        bake=args.bake)
     screenshot = args.screenshot
     if args.frames is not None and screenshot is None:
         screenshot = str(DEFAULT_OUTPUT)

@@ -10,7 +10,7 @@ FEATURES: dict[str, str] = {
     "transparent": "the scene has no transparent (blended) materials",
     "emissive": "the scene has no emissive materials",
     "double_sided": "the scene has no double-sided materials",
-    "lightmapped": "the scene has no lightmaps",
+    "lightmapped": "no bake for this scene: run himalaya bake SCENE",
     "lightmap_uvs": "the scene has no lightmap layout (the bake prepares one)",
     "reflection_probes": "the scene has no reflection probes (the bake places them)",
     "environment": "the scene has no environment map",

@@ -94,7 +94,9 @@ def parse(data: dict[str, Any]) -> Reflection:
 def _type_size(types: dict[str, Any], member: dict[str, Any]) -> int:
     """Bytes one member spans: scalars, vectors, matrices, arrays and nested blocks."""
     t = member["type"]
-    if t in types:
+    if member.get("physical_pointer"):
+        size = 8  # a buffer reference: a device address, whatever it points to
+    elif t in types:
         size = _struct_size(types, t)
     else:
         base = t.rstrip("0123456789x")

@@ -34,7 +34,7 @@ from himalaya.scene.textures.ktx2 import Ktx2Error, Ktx2Image, encode_ktx2, read
 
 log = logging.getLogger("himalaya.bake")
 
-FORMAT_VERSION = 2  # 2: reflection probes, a format per file, BC6H
+FORMAT_VERSION = 3  # 2: reflection probes, a format per file, BC6H; 3: the environment
 LIGHT_IMAGES = ("irradiance", "sh_r", "sh_g", "sh_b")
 HALF_MAX = 65504.0
 MANIFEST = "manifest.json"
@@ -98,6 +98,8 @@ class BakeManifest(_Model):
     format_version: int = FORMAT_VERSION
     scene_hash: str
     scene: str  # where it came from, for people
+    # the light it was baked under (himalaya.scene.environment.environment_identity)
+    environment: str
     settings: BakeSettings
     samples: int
     seconds: float

@@ -40,6 +40,7 @@ __all__ = [
     "HDRLoadError",
     "SunLight",
     "direction_to_equirect",
+    "environment_identity",
     "equirect_directions",
     "equirect_to_direction",
     "load_hdr",
@@ -392,3 +393,24 @@ def procedural_sky(
 
     sun = SunLight(direction=travel, illuminance=sun_illuminance, color=sun_color)
     return radiance.astype(np.float32), sun
+
+
+def environment_identity(env: str | Path | np.ndarray | None) -> str:
+    """What names the light an environment gives, for a bake to record and a renderer to
+    compare: ``none``, ``sky`` (the procedural sky follows the scene's sun, which the
+    scene's content hash holds) or the SHA-256 of an .hdr file's bytes or of an equirect
+    array's texels (a renamed file is the same light; an edited one is not)."""
+    import hashlib
+
+    if env is None or (isinstance(env, str) and env == "none"):
+        return "none"
+    if isinstance(env, np.ndarray):
+        a = np.ascontiguousarray(env, np.float32)
+        return "array:" + hashlib.sha256(repr(a.shape).encode() + a.tobytes()).hexdigest()
+    if str(env) == "sky":
+        return "sky"
+    try:
+        data = Path(env).read_bytes()
+    except OSError as exc:
+        raise HDRLoadError(f"{env}: cannot read the environment ({exc})") from None
+    return "hdr:" + hashlib.sha256(data).hexdigest()

@@ -1,5 +1,6 @@
 #version 460
-// Forward lighting: the sun with cascaded shadows, punctual lights, split-sum IBL,
+// Forward lighting: the sun with cascaded shadows, punctual lights, split-sum IBL (or,
+// with BAKED_LIGHT, the bake's lightmaps and reflection probes: baked_light.glsl),
 // emissive; HDR radiance out. Runs after the prepass with depth test EQUAL, so each
 // sample is shaded once.
 #extension GL_EXT_nonuniform_qualifier : require
@@ -26,6 +27,10 @@ layout(location = 3) in vec2 v_uv0;
 layout(location = 4) in vec2 v_uv1;
 layout(location = 5) in vec4 v_color;
 layout(location = 6) flat in uint v_material;
+#ifdef BAKED_LIGHT
+layout(location = 7) flat in uint v_draw;
+#include "baked_light.glsl"
+#endif
 
 layout(location = 0) out vec4 o_color;
 
@@ -62,7 +67,11 @@ void main() {
 #else
     color += punctual_lights(s, v_world, V, compensation);
 #endif
+#ifdef BAKED_LIGHT
+    color += baked_light(s, v_world, V, dfg, compensation, v_draw, v_uv1, v_normal);
+#else
     color += image_based_light(s, V, dfg, compensation);
+#endif
 #ifdef TRANSPARENT
     o_color = vec4(color, s.alpha);
 #else

@@ -20,8 +20,8 @@ layout(location = 3) out vec2 v_uv0;
 layout(location = 4) out vec2 v_uv1;
 layout(location = 5) out vec4 v_color;
 layout(location = 6) flat out uint v_material;
-#ifdef SURFACE_IDS
-layout(location = 7) flat out uint v_draw;
+#if defined(SURFACE_IDS) || defined(BAKED_LIGHT)
+layout(location = 7) flat out uint v_draw;  // the Draw record (its baked light's row)
 #endif
 layout(location = 8) flat out uint v_mirrored;  // facing.glsl
 
@@ -46,7 +46,7 @@ void main() {
     v_color = a_color;
     v_material = d.material;
     v_mirrored = determinant(mat3(inst.model)) < 0.0 ? 1u : 0u;
-#ifdef SURFACE_IDS
+#if defined(SURFACE_IDS) || defined(BAKED_LIGHT)
     v_draw = gl_InstanceIndex;
 #endif
 #ifdef SHADOW

@@ -114,6 +114,11 @@ def _shadow(p, s):
     return [depth_attachment("shadow", ImageSpec("d32f", Size.absolute(512, 512), layers=4))]
 
 
+@fake("baked_filter", requires=("lightmapped",))
+def _baked_filter(p, s):
+    return [sampled("src"), storage_write("out", ImageSpec("rgba16f"))]
+
+
 @fake("lit", kind="graphics")
 def _lit(p, s):
     return [sampled("shadow", optional=True), color_attachment("color", ImageSpec("rgba16f"))]

@@ -115,6 +115,43 @@ def test_persistent_errors():
     assert_error(err, 5, "passes.b.writes.target", "'kept' is imported")
 
 
+OPTIONAL_BAKE = """
+    pipeline: read_a_bake
+    imports: [baked, probes]
+    passes:
+      plain: {type: filter, when: not lightmapped, reads: {src: x}, writes: {out: y}}
+      make: {type: gen, writes: {out: x}}
+      baked: {type: baked_filter, reads: {src: baked}, writes: {out: y}}
+      lit: {type: lit, reads: {shadow: probes}, writes: {color: z}}
+    outputs: [y, z]
+"""
+
+
+def wired(plan, name):
+    return {s.slot: s.resource for s in next(p for p in plan.passes if p.name == name).slots}
+
+
+def test_an_import_nothing_running_needs_may_be_absent():
+    """A pass turned off by its requires or when: (the raster path's baked lighting,
+    without a bake), or an optional slot, does not need its import: the store may lack
+    it. The pass is culled with its reason; the optional slot goes unwired."""
+    plan = compile_yaml(OPTIONAL_BAKE)
+    culled = {c.name: c.reason for c in plan.culled}
+    assert culled == {
+        "baked": "requires lightmapped: no bake for this scene: run himalaya bake SCENE"}
+    assert "baked" not in [r.name for r in plan.resources]
+    assert wired(plan, "lit")["shadow"] is None
+    stored = {name: StoredImage(ImageSpec("rgba16f", Size.absolute(16, 16)), "k")
+              for name in ("baked", "probes")}
+    plan = compile_yaml(OPTIONAL_BAKE, stored=stored, features=frozenset({"lightmapped"}))
+    assert {c.name for c in plan.culled} == {"plain", "make"}
+    assert plan.resource("baked").lifetime == "imported"
+    assert wired(plan, "lit")["shadow"] == "probes"
+    # a pass that runs and needs it: the import's error, as before
+    err = error_of(OPTIONAL_BAKE, features=frozenset({"lightmapped"}))
+    assert_error(err, 3, "imports[0]", "no pipeline has made yet")
+
+
 def test_a_made_image_read_as_storage_chains_into_the_transition_back():
     """Made by one pass and read as a storage image by the next, a persistent image
     goes back to the store's layout at the frame's end. The write was made available by

@@ -76,3 +76,9 @@ def test_reflection_probe_matches_shader(vk_ctx):
     from himalaya.scene.gpu.layout import REFLECTION_PROBE
 
     _check_table(vk_ctx, REFLECTION_PROBE, "tests/probe_layout.comp")
+
+
+def test_draw_lightmap_matches_shader(vk_ctx):
+    from himalaya.scene.gpu.layout import DRAW_LIGHTMAP
+
+    _check_table(vk_ctx, DRAW_LIGHTMAP, "tests/draw_lightmap_layout.comp")

@@ -106,3 +106,22 @@ def test_push_constant_sizes_from_reflection():
     info = reflection.parse(data)
     assert info.push_constant_size == 92
     assert info.bindings[0].kind == "sampled" and info.bindings[0].name == "u_x"
+
+
+def test_a_buffer_reference_in_push_constants_is_an_address():
+    """spirv-cross marks a buffer_reference member as a physical pointer: 8 bytes, not
+    the size of the block it points to."""
+    data = {
+        "types": {
+            "_1": {"name": "Push", "members": [
+                {"name": "rows", "type": "_2", "offset": 0, "physical_pointer": True},
+                {"name": "n", "type": "uint", "offset": 8},
+            ]},
+            "_2": {"name": "Rows", "members": [
+                {"name": "r", "type": "vec4", "offset": 0, "array": [0], "array_stride": 16},
+                {"name": "s", "type": "vec4", "offset": 16},
+            ]},
+        },
+        "push_constants": [{"type": "_1", "name": "pc", "push_constant": True}],
+    }
+    assert reflection.parse(data).push_constant_size == 12

@@ -19,8 +19,15 @@ def plan_for(features: frozenset[str], **settings):
                                                settings={"scene_draws": 10, **settings}))
 
 
+NO_BAKE = "requires lightmapped: no bake for this scene: run himalaya bake SCENE"
+
+
 def culled(plan) -> dict[str, str]:
-    return {c.name: c.reason for c in plan.culled}
+    """The culled passes besides the baked lighting's, which a scene without a bake
+    (every scene here but the last tests') never runs."""
+    out = {c.name: c.reason for c in plan.culled}
+    assert out.pop("forward_baked") == NO_BAKE
+    return out
 
 
 def test_a_full_scene_keeps_every_pass():
@@ -101,3 +108,37 @@ def test_default_scene_features_keep_the_shadowed_graph():
     features = default_scene().features() | {"environment"}
     names = {p.name for p in plan_for(features).passes}
     assert {"shadows", "shadow_cull", "skybox"} <= names
+
+
+def baked(probes: bool) -> dict:
+    from himalaya.graph.slots import ImageSpec, Size
+    from himalaya.graph.state import StoredImage
+
+    names = ["baked_irradiance", "baked_sh_r", "baked_sh_g", "baked_sh_b"]
+    stored = {n: StoredImage(ImageSpec("rgba16f", Size.absolute(64, 64)), "k") for n in names}
+    if probes:
+        stored["baked_probes"] = StoredImage(ImageSpec("rgba16f", Size.absolute(8, 8),
+                                                       layers=12, mips=4, cube=True), "k")
+    return stored
+
+
+def test_a_bake_swaps_the_forward_pass_for_the_baked_one():
+    """With the scene's bake imported (the application puts it into the store and adds
+    the feature), forward_baked shades instead of forward, reading the lightmap pages
+    and the probes; a bake without probes leaves the probes slot unwired (the sky's
+    reflection only)."""
+    features = FULL | {"lightmapped"}
+    plan = compile_plan(RASTER, CompileOptions(viewport=(128, 72), features=features,
+                                               settings={"scene_draws": 10},
+                                               stored=baked(True)))
+    assert {c.name: c.reason for c in plan.culled} == {
+        "forward": "when: not lightmapped is false"}
+    slots = {s.slot: s.resource for s in plan.pass_("forward_baked").slots}
+    assert (slots["irradiance"], slots["sh_r"], slots["probes"]) == (
+        "baked_irradiance", "baked_sh_r", "baked_probes")
+    assert plan.resource("baked_irradiance").lifetime == "imported"
+    plan = compile_plan(RASTER, CompileOptions(viewport=(128, 72), features=features,
+                                               settings={"scene_draws": 10},
+                                               stored=baked(False)))
+    slots = {s.slot: s.resource for s in plan.pass_("forward_baked").slots}
+    assert slots["probes"] is None and slots["irradiance"] == "baked_irradiance"

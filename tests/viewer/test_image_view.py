@@ -110,7 +110,7 @@ def test_source_params_describe_each_raster_image():
 
 def test_raster_views_compile_with_the_right_slots():
     plan = compile_plan(parse_pipeline(raster_views_text(), "raster_views.yaml"), options())
-    assert not plan.culled
+    assert [c.name for c in plan.culled] == ["forward_baked"]  # no bake
     for source in RASTER_SOURCES:
         slot = source_slot(plan, source)
         assert (slot.resource, slot.usage, slot.history, slot.binding) == (

@@ -31,6 +31,7 @@ class ViewerOptions:
     vsync: bool = True
     validation: bool = False
     env_size: int = 256
+    bake: str | Path = "auto"  # the scene's bake: auto (by content hash), none or a folder
     watch: bool = True  # live reload of pipeline files and shaders
     shader_root: str | Path | None = None  # default: the repository's shaders/
 
@@ -83,7 +84,7 @@ class Viewer:
                 options.scene, options.pipeline or DEFAULT_PIPELINE,
                 size=self.swapchain.extent, env=options.env, camera=options.camera,
                 overrides=options.overrides, ctx=self.ctx, env_size=options.env_size,
-                present=True, compose=self.composer)
+                present=True, compose=self.composer, bake=options.bake)
             self._stack.callback(self.renderer.close)
             self.session = ViewerSession(self.renderer, self.composer)
             self.monitor = PathTracingMonitor(self.renderer)

@@ -88,6 +88,19 @@ def condition(state: GraphState) -> GraphState:
     return state.with_(nodes=tuple(nodes), culled=culled)
 
 
+def switched_off(n: Node, features: frozenset[str], settings: Any) -> bool:
+    """Whether the pass's ``requires`` or ``when:`` turns it off whatever the graph
+    holds (a malformed ``when:`` counts as on: condition reports it)."""
+    if any(f not in features for f in n.cls.requires):
+        return True
+    if n.when is None:
+        return False
+    try:
+        return not evaluate(n.when, features, settings)
+    except ExpressionError:
+        return False
+
+
 def _when(state: GraphState, n: Node) -> bool:
     assert n.when is not None
     try:

@@ -40,8 +40,10 @@ def _apply_overrides(desc: ImageSpec, o: ResourceSpec) -> ImageSpec:
 
 
 def declare_resources(
-    doc: PipelineDoc, nodes: list[Node], errors: list[GraphError], options: CompileOptions
+    doc: PipelineDoc, nodes: list[Node], errors: list[GraphError], options: CompileOptions,
+    absent: set[str] = frozenset(),  # type: ignore[assignment]
 ) -> dict[str, ResourceDecl]:
+    """``absent``: imports the store lacks and nothing that runs needs (left undeclared)."""
     by_resource: dict[str, list[Use]] = {}
     for n in nodes:
         for u in n.uses:
@@ -53,6 +55,8 @@ def declare_resources(
     decls: dict[str, ResourceDecl] = {}
     for i, rname in enumerate(doc.spec.imports):
         loc: tuple[str | int, ...] = ("imports", i)
+        if rname in absent:
+            continue
         stored = options.stored.get(rname)
         uses = by_resource.get(rname, [])
         if stored is None:

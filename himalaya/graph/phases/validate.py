@@ -12,6 +12,7 @@ from pydantic import ValidationError
 
 from himalaya.graph.errors import GraphError, GraphErrors
 from himalaya.graph.expr import ExpressionError, parse_when
+from himalaya.graph.phases.condition import switched_off
 from himalaya.graph.phases.declarations import declare_resources
 from himalaya.graph.registry import REGISTRY, PassRegistry
 from himalaya.graph.repeat import expand
@@ -140,7 +141,12 @@ def validate(
 
     if errors:
         raise GraphErrors(errors)
-    decls = declare_resources(doc, nodes, errors, options)
+    absent = unneeded_absent_imports(doc, nodes, options.features, settings,
+                                     set(options.stored))
+    if absent:  # nothing that runs needs them: the uses go, the passes lose those slots
+        nodes = [replace(n, uses=tuple(u for u in n.uses if u.resource not in absent))
+                 for n in nodes]
+    decls = declare_resources(doc, nodes, errors, options, absent)
     _declare_persistent(doc, nodes, decls, settings, options, errors)
     extents = _extents(doc, decls, options.viewport, errors)
     nodes = [_with_subranges(doc, n, decls, extents, errors) for n in nodes]
@@ -157,6 +163,23 @@ def validate(
     if errors:
         raise GraphErrors(errors)
     return GraphState(doc, options, settings, nodes=tuple(nodes), decls=decls, extents=extents)
+
+
+def unneeded_absent_imports(doc: PipelineDoc, nodes: list[Node], features: frozenset[str],
+                            settings: dict[str, Any], stored: set[str]) -> set[str]:
+    """The imports the store lacks that no pass needs: each use of one is an optional
+    slot, or belongs to a pass its ``requires`` or ``when:`` turns off (a raster pipeline
+    that reads a bake when the scene has one). Any other missing import is an error."""
+    by_name = {n.name: n for n in nodes}
+    absent = set()
+    for rname in doc.spec.imports:
+        if rname in stored:
+            continue
+        uses = [u for n in nodes for u in n.uses if u.resource == rname]
+        if all(u.slot.optional or switched_off(by_name[u.pass_name], features, settings)
+               for u in uses):
+            absent.add(rname)
+    return absent
 
 
 def _check_settings(doc: PipelineDoc, settings: dict[str, Any], errors: list[GraphError]) -> None:

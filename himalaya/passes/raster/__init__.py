@@ -5,6 +5,7 @@ from himalaya.passes.raster import (
     csm_shadow,
     depth_prepass,
     forward,
+    forward_baked,
     gpu_cull,
     light_cull,
     resolve,
@@ -12,5 +13,5 @@ from himalaya.passes.raster import (
     surface_ids,
 )
 
-__all__ = ["csm_shadow", "depth_prepass", "forward", "gpu_cull", "light_cull", "resolve", "skybox",
-           "surface_ids"]
+__all__ = ["csm_shadow", "depth_prepass", "forward", "forward_baked", "gpu_cull", "light_cull",
+           "resolve", "skybox", "surface_ids"]

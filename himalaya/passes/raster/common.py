@@ -59,18 +59,19 @@ def mesh_pipelines(setup: Any, frag: str | None, name: str,
 
 
 def record_mesh_pass(rec: PassRecording, pipelines: Mapping[str, Mapping[str, Any]],
-                     draws: int) -> None:
-    """The camera's draws of each alpha mode with that mode's pipelines (by cull mode)."""
+                     draws: int, push: bytes | None = None) -> None:
+    """The camera's draws of each alpha mode with that mode's pipelines (by cull mode);
+    ``push``: push constants for every pipeline."""
     if rec.scene is None:
         return
     rec.scene.bind_geometry(rec.cmd)
     for alpha, by_cull in pipelines.items():
-        draw_buckets(rec, by_cull, (alpha,), 0, draws)
+        draw_buckets(rec, by_cull, (alpha,), 0, draws, push)
 
 
 def draw_buckets(
     rec: PassRecording, pipelines: Mapping[str, Any], alpha_modes: tuple[str, ...],
-    view: int = 0, draws: int = 1,
+    view: int = 0, draws: int = 1, push: bytes | None = None,
 ) -> None:
     """One indirect-count draw per non-empty bucket, with the pipeline of its cull mode."""
     base = view * view_stride_bytes(draws)
@@ -79,6 +80,8 @@ def draw_buckets(
         pipeline = pipelines[cull]
         if pipeline is not bound:
             rec.bind(pipeline)
+            if push is not None:
+                rec.push_constants(pipeline, push)
             bound = pipeline
         rec.draw_indexed_indirect_count(
             "commands", base + COUNTS_BYTES + first * COMMAND_BYTES, base + index * 4, count)

@@ -70,6 +70,7 @@ class Forward(Pass):
         base = {} if setup.wired("shadow_map") else {"NO_SHADOWS": "1"}
         if setup.wired("light_grid"):
             base["LIGHT_GRID"] = "1"
+        base.update(self.shading_defines(setup))
         self.pipelines: dict[str, dict[str, Any]] = {}
         for alpha in self.alpha_modes:
             defines = dict(base)
@@ -80,6 +81,10 @@ class Forward(Pass):
             self.pipelines[alpha] = mesh_pipelines(
                 setup, "raster/forward.frag", f"{self.type_name}:{alpha}", defines,
                 **self.pipeline_options())
+
+    def shading_defines(self, setup: PassSetup) -> dict[str, str]:
+        """What a subclass adds to every pipeline's defines (the baked light's)."""
+        return {}
 
     def record(self, rec: PassRecording) -> None:
         record_mesh_pass(rec, self.pipelines, self.draws)

@@ -18,7 +18,7 @@ from himalaya.rhi.frame_bindings import FrameBindings
 from himalaya.rhi.handles import BufferHandle
 from himalaya.scene.gpu.build import BUCKETS, SceneArrays, build_arrays
 from himalaya.scene.gpu.layout import TEXTURE_SLOT_INDEX
-from himalaya.scene.gpu.lightmap_draws import lightmap_draw_table
+from himalaya.scene.gpu.lightmap_draws import draw_lightmap_table, lightmap_draw_table
 from himalaya.scene.gpu.probe_table import probe_table
 from himalaya.scene.scene_data import SceneData
 
@@ -74,10 +74,15 @@ class GpuScene:
         # the lightmap passes reach this table by its device address
         self.lightmap_draws: np.ndarray | None = None
         self.lightmap_buffer: BufferHandle | None = None
+        # and the raster path its per-draw rows (the baked light)
+        self.draw_lightmap_buffer: BufferHandle | None = None
         if scene.lightmap is not None:
             self.lightmap_draws = lightmap_draw_table(arrays.draws, scene.lightmap)
             self.lightmap_buffer = self._upload(
                 "scene.lightmap_draws", self.lightmap_draws, storage)
+            self.draw_lightmap_buffer = self._upload(
+                "scene.draw_lightmaps", draw_lightmap_table(arrays.draws, scene.lightmap),
+                storage)
         # so are the reflection probes (the probe pass of the bake)
         self.probe_buffer: BufferHandle | None = None
         self.probe_count = len(scene.probes)

@@ -65,6 +65,14 @@ LIGHTMAP_DRAW = _dtype([
     ("scale_offset", ("<f4", 4), 16),  # page uv = uv1 * xy + zw
 ], 32)
 
+# Per draw of the scene, where the raster path reads its baked light
+# (shaders/common/draw_lightmaps.glsl): indexed by the draw, unlike LIGHTMAP_DRAW.
+DRAW_LIGHTMAP = _dtype([
+    ("scale_offset", ("<f4", 4), 0),  # page uv = uv1 * xy + zw
+    ("page", "<u4", 16),  # layer of the lightmap images
+    ("lightmapped", "<u4", 20),  # 0: the draw's instance has no lightmap texels
+], 32)
+
 # One reflection probe (shaders/common/probes.glsl): where it captures from and the box
 # its lookups correct parallax with (the bake fills the box in; zero until then).
 REFLECTION_PROBE = _dtype([

@@ -1,0 +1,87 @@
+"""Finding a scene's bake for a pipeline that reads one (pipelines/raster.yaml), and the
+scene as the bake laid it out.
+
+A bake is found by the scene's content hash ($XDG_CACHE_HOME/himalaya/bake/<hash>, or a
+folder given) and used only when it is whole, of this scene (load_bake checks both),
+baked under the environment the render uses, and laid out as this himalaya lays the
+scene out from the bake's settings (the lightmap UVs come from the same cached unwrap;
+another xatlas could place charts elsewhere). Anything else is said in a warning and the
+render goes on without the bake: its passes are culled with their reason.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+from typing import Any
+
+from himalaya.scene.bake_store import LoadedBake, default_bake_dir, load_bake
+from himalaya.scene.scene_data import SceneData
+
+log = logging.getLogger("himalaya.bake")
+# the feature a pass that reads a bake requires (forward_baked)
+BAKE_FEATURE = "lightmapped"
+
+
+@dataclass(frozen=True)
+class BakedScene:
+    scene: SceneData  # with the bake's lightmap UVs and layout, and its kept probes
+    bake: LoadedBake
+
+    def settings(self) -> dict[str, Any]:
+        """What the reading passes size themselves by."""
+        probe = self.bake.manifest.probe_settings
+        return {"probe_mips": probe.mips if probe is not None else 1}
+
+
+def pipeline_reads_bake(pipeline: str | Path) -> bool:
+    from himalaya.app.renderer import _required_features
+
+    found = _required_features(pipeline)
+    return found is not None and BAKE_FEATURE in found[1]
+
+
+def find_bake(scene: SceneData, environment: str, folder: str | Path | None = None
+              ) -> BakedScene | None:
+    """The scene's bake (in ``folder``, or the cache's folder for its content hash) laid
+    onto the scene, or None, with a warning where one exists that cannot be used.
+    ``environment``: himalaya.scene.environment.environment_identity of the render's."""
+    from himalaya.scene.content_hash import scene_content_hash
+    from himalaya.scene.lightmap.layout import prepare_lightmap_uvs
+    from himalaya.scene.lightmap.params import LightmapUVParams
+    from himalaya.scene.probes.probe import ReflectionProbe
+
+    scene_hash = scene_content_hash(scene)
+    where = Path(folder) if folder is not None else default_bake_dir(scene_hash)
+    bake = load_bake(where, scene_hash)
+    if bake is None:
+        if folder is not None and not (where / "manifest.json").exists():
+            log.warning("no bake in %s (no manifest.json): rendering without one", where)
+        return None
+    manifest = bake.manifest
+    if manifest.environment != environment:
+        log.warning("bake in %s ignored: it was baked under environment %s, this render "
+                    "uses %s; bake again with the same --env", where,
+                    _short(manifest.environment), _short(environment))
+        return None
+    s = manifest.settings
+    params = LightmapUVParams(texel_density=s.texel_density, padding=s.padding,
+                              page_size=s.page_size)
+    prepared = prepare_lightmap_uvs(scene, params).scene
+    assert prepared.lightmap is not None
+    laid = [None if p is None else asdict(p) for p in prepared.lightmap.placements]
+    baked = [None if p is None else p.model_dump() for p in manifest.placements]
+    if laid != baked or prepared.lightmap.pages != len(manifest.pages):
+        log.warning("bake in %s ignored: its atlas layout is not the one this himalaya "
+                    "lays out for the scene (another version of xatlas or of the layout); "
+                    "bake again", where)
+        return None
+    probes = tuple(ReflectionProbe(tuple(p.position), (tuple(p.box_min), tuple(p.box_max)),
+                                   p.origin) for p in manifest.probes)
+    return BakedScene(replace(prepared, probes=probes), bake)
+
+
+def _short(identity: str) -> str:
+    kind, _, digest = identity.partition(":")
+    return f"{kind} {digest[:12]}" if digest else kind

@@ -1,0 +1,158 @@
+// The bake's light in the raster path (pass forward_baked): in place of the sky's
+// image-based light, the lightmap's irradiance for the diffuse lobe, turned to the
+// normal-mapped normal by the texel's L1 harmonics, and for the specular lobe the
+// reflection probes, box-projected and blended by how deep the point is inside each
+// probe's box, with the sky's prefiltered map behind them darkened where the lightmap
+// says the sky is hidden (specular occlusion). Slots from binding 3 on (after the lit
+// slots of forward.frag); push constants as BakedPush. Defines: LM_ARRAY (the pages are
+// a 2D array), PROBES (the probes slot is wired), PROBE_ARRAY (more than one probe).
+#ifndef HIMALAYA_BAKED_LIGHT_GLSL
+#define HIMALAYA_BAKED_LIGHT_GLSL
+
+#include "color.glsl"
+#include "draw_lightmaps.glsl"
+#include "lighting.glsl"
+#include "probes.glsl"
+#include "params/forward_baked.glsl"
+
+#ifdef LM_ARRAY
+layout(set = 2, binding = 3) uniform sampler2DArray u_lm_irradiance;
+layout(set = 2, binding = 4) uniform sampler2DArray u_lm_sh_r;
+layout(set = 2, binding = 5) uniform sampler2DArray u_lm_sh_g;
+layout(set = 2, binding = 6) uniform sampler2DArray u_lm_sh_b;
+#define LM_COORD(uv, page) vec3(uv, float(page))
+#else
+layout(set = 2, binding = 3) uniform sampler2D u_lm_irradiance;
+layout(set = 2, binding = 4) uniform sampler2D u_lm_sh_r;
+layout(set = 2, binding = 5) uniform sampler2D u_lm_sh_g;
+layout(set = 2, binding = 6) uniform sampler2D u_lm_sh_b;
+#define LM_COORD(uv, page) (uv)
+#endif
+
+#ifdef PROBES
+#ifdef PROBE_ARRAY
+layout(set = 2, binding = 7) uniform samplerCubeArray u_probes;
+#define PROBE_SAMPLE(dir, i, lod) textureLod(u_probes, vec4(dir, float(i)), lod)
+#else
+layout(set = 2, binding = 7) uniform samplerCube u_probes;
+#define PROBE_SAMPLE(dir, i, lod) textureLod(u_probes, dir, lod)
+#endif
+#endif
+
+layout(push_constant) uniform BakedPush {
+    DrawLightmaps draw_lightmaps;  // a row per draw
+    ReflectionProbes probes;       // the bake's kept probes, in the cube array's order
+    uint probe_count;
+    float probe_lod;               // the probes' mip of perceptual roughness 1
+} pc_baked;
+
+const float BL_SH_Y0 = 0.28209479177;  // 1 / (2 sqrt(pi))
+const float BL_SH_Y1 = 0.48860251190;  // sqrt(3) / (2 sqrt(pi))
+
+// Irradiance at unit normal n of the radiance whose L1 harmonics are c (xyz: l = 1 in
+// x, y, z order; w: l = 0): the bands' cosine-lobe factors pi and 2 pi / 3.
+float sh_irradiance(vec4 c, vec3 n) {
+    return PI * BL_SH_Y0 * c.w + (2.0 * PI / 3.0) * BL_SH_Y1 * dot(c.xyz, n);
+}
+
+// The lightmap's irradiance for a shading normal: the baked irradiance (at the vertex
+// normal, denoised) times how the harmonics change from the vertex normal to the
+// shading one. Equal normals give the baked value exactly; the floor, a twentieth of the
+// harmonics' mean, keeps a texel whose harmonics nearly vanish at its normal (noise)
+// from amplifying them.
+vec3 lightmap_irradiance(DrawLightmap row, vec2 uv1, vec3 vertex_normal, vec3 N) {
+    vec2 uv = uv1 * row.scale_offset.xy + row.scale_offset.zw;
+    vec3 E = max(texture(u_lm_irradiance, LM_COORD(uv, row.page)).rgb, vec3(0.0));
+    vec4 r = texture(u_lm_sh_r, LM_COORD(uv, row.page));
+    vec4 g = texture(u_lm_sh_g, LM_COORD(uv, row.page));
+    vec4 b = texture(u_lm_sh_b, LM_COORD(uv, row.page));
+    vec3 n = safe_normalize(vertex_normal, N);
+    vec3 at_vertex = max(vec3(sh_irradiance(r, n), sh_irradiance(g, n), sh_irradiance(b, n)),
+                         vec3(0.0));
+    vec3 at_shading = max(vec3(sh_irradiance(r, N), sh_irradiance(g, N), sh_irradiance(b, N)),
+                          vec3(0.0));
+    vec3 floor_ = 0.05 * max(PI * BL_SH_Y0 * vec3(r.w, g.w, b.w), vec3(0.0)) + 1e-12;
+    vec3 ratio = clamp((at_shading + floor_) / (at_vertex + floor_), 0.0, 4.0);
+    return sanitize(E * ratio);
+}
+
+// Specular occlusion from a visibility (Lagarde and de Rousiers 2014, "Moving Frostbite
+// to PBR", eq. 30): a rough or head-on lobe is occluded about as much as the diffuse
+// one, a smooth grazing one less. alpha: GGX roughness.
+float specular_occlusion(float NoV, float visibility, float alpha) {
+    return saturate(pow(NoV + visibility, exp2(-16.0 * alpha - 1.0)) - 1.0 + visibility);
+}
+
+// The probes' reflected radiance along R at P (rgb) and the weight they hold (a, at
+// most 1; the rest is the sky's). A probe counts where P lies inside its parallax box,
+// with a weight that grows from 0 on the box's faces to 1 at probe_blend metres in.
+vec4 probe_reflection(vec3 P, vec3 R, float lod) {
+    vec3 sum = vec3(0.0);
+    float weight = 0.0;
+#ifdef PROBES
+    // a direction with no zero component: the box's slabs then give finite distances
+    vec3 Rs = mix(R, sign(R) * 1e-6, lessThan(abs(R), vec3(1e-6)));
+    Rs = mix(Rs, vec3(1e-6), equal(Rs, vec3(0.0)));
+    for (uint i = 0u; i < pc_baked.probe_count; ++i) {
+        ReflectionProbe p = pc_baked.probes.probes[i];
+        vec3 lo = p.box_min.xyz, hi = p.box_max.xyz;
+        if (any(lessThan(P, lo)) || any(greaterThan(P, hi))) continue;
+        vec3 inside = min(P - lo, hi - P);
+        vec3 extent = hi - lo;
+        float blend = min(u_params.probe_blend, 0.5 * min(extent.x, min(extent.y, extent.z)));
+        float w = blend > 0.0 ? saturate(min(inside.x, min(inside.y, inside.z)) / blend) : 1.0;
+        if (w <= 0.0) continue;
+        // where the reflected ray leaves the box, seen from where the probe captured
+        vec3 t_far = max((hi - P) / Rs, (lo - P) / Rs);
+        float t = max(min(t_far.x, min(t_far.y, t_far.z)), 0.0);
+        vec3 dir = safe_normalize(P + t * R - p.position.xyz, R);
+        sum += w * max(PROBE_SAMPLE(dir, i, lod).rgb, vec3(0.0));
+        weight += w;
+    }
+#endif
+    if (weight > 1.0) {
+        sum /= weight;
+        weight = 1.0;
+    }
+    return vec4(sum, weight);
+}
+
+// Image-based light from the bake: what image_based_light gives from the sky alone.
+// vertex_normal: the interpolated normal the bake's texels saw (no normal map);
+// draw: the Draw record, whose row says where its lightmap texels lie.
+vec3 baked_light(Surface s, vec3 P, vec3 V, vec2 dfg, vec3 compensation, uint draw,
+                 vec2 uv1, vec3 vertex_normal) {
+    vec3 N = s.normal;
+    vec3 R = reflect(-V, N);
+    vec3 f0 = specular_f0(s.base_color, s.metallic);
+    vec3 E_spec = f0 * dfg.x + dfg.y;
+    bool sky = g_frame.prefiltered_cubemap != 0u;
+    // the sky's irradiance at N, unoccluded (the irradiance map holds E / pi)
+    vec3 open = sky ? PI * g_frame.env_intensity *
+        texture(bindless_cubemaps[nonuniformEXT(g_frame.irradiance_cubemap)], N).rgb
+        : vec3(0.0);
+    DrawLightmap row = pc_baked.draw_lightmaps.rows[draw];
+    vec3 E = open;
+    float sky_occlusion = 1.0;
+    if (row.lightmapped != 0u) {
+        E = lightmap_irradiance(row, uv1, vertex_normal, N);
+        float unoccluded = luminance(open);
+        float visibility = unoccluded > 0.0 ? saturate(luminance(E) / unoccluded) : 1.0;
+        float NoV = saturate(dot(N, V));
+        sky_occlusion = mix(1.0, specular_occlusion(NoV, visibility,
+                                                    perceptual_to_alpha(s.roughness)),
+                            u_params.specular_occlusion);
+    }
+    vec4 local = probe_reflection(P, R, s.roughness * pc_baked.probe_lod);
+    vec3 sky_specular = sky ? g_frame.env_intensity * textureLod(
+        bindless_cubemaps[nonuniformEXT(g_frame.prefiltered_cubemap)], R,
+        s.roughness * g_frame.prefiltered_mips).rgb : vec3(0.0);
+    vec3 reflected = local.rgb + (1.0 - local.a) * sky_occlusion * sky_specular;
+    vec3 specular = reflected * E_spec * compensation;
+    // light the specular lobe reflects does not reach the diffuse layer (as in
+    // image_based_light)
+    vec3 diffuse = E * INV_PI * diffuse_color(s.base_color, s.metallic) * (1.0 - E_spec);
+    return (diffuse + specular) * s.occlusion;
+}
+
+#endif
