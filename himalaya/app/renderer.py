@@ -93,6 +93,7 @@ class Renderer:
         self.ibl = None
         self.pt_scene = None
         self._baked_light: Any = None
+        self._dfg: Any = None  # an IBL only for its DFG table (no environment)
         self.sun: Light | None = None
         self._equirect: np.ndarray | None = None
         self._env_mean = 0.0  # the environment's mean radiance, for metering
@@ -340,6 +341,14 @@ class Renderer:
         suns = [light for light in self.scene.lights if light.type == "directional"]
         self.sun = suns[0] if suns else None
         if env is None:
+            if self.baked is not None:
+                # the baked light's specular lobe takes the split sum's DFG terms, which
+                # do not depend on an environment: a black one's bake gives them
+                from himalaya.scene.ibl.baker import IBLBaker
+
+                self._dfg = IBLBaker(self.ctx).bake_cached(
+                    np.zeros((8, 16, 3), np.float32), cube_size=16, irradiance_size=8,
+                    specular_mips=2)
             return
         if isinstance(env, np.ndarray):
             equirect = np.asarray(env, np.float32)
@@ -370,6 +379,8 @@ class Renderer:
     def _write_static_frame_data(self) -> None:
         write_scene_lighting(self.executor.frame_data, self.scene.lights, self.sun, self.ibl,
                              self._env_mean)
+        if self._dfg is not None:
+            self.executor.frame_data["brdf_lut"] = self._dfg.brdf_lut_index
 
     def _destroy_scene(self) -> None:
         if self.ctx is None:
@@ -378,9 +389,10 @@ class Renderer:
         if self.pt_scene is not None:
             self.pt_scene.destroy()
             self.pt_scene = None
-        if self.ibl is not None:
-            self.ibl.destroy(self.ctx)
-            self.ibl = None
+        for ibl in (self.ibl, self._dfg):
+            if ibl is not None:
+                ibl.destroy(self.ctx)
+        self.ibl = self._dfg = None
         if getattr(self, "_baked_light", None) is not None:
             self._baked_light.release()
             self._baked_light = None

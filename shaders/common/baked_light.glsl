@@ -84,8 +84,9 @@ float specular_occlusion(float NoV, float visibility, float alpha) {
 }
 
 // The probes' reflected radiance along R at P (rgb) and the weight they hold (a, at
-// most 1; the rest is the sky's). A probe counts where P lies inside its parallax box,
-// with a weight that grows from 0 on the box's faces to 1 at probe_blend metres in.
+// most 1; the rest is the sky's). A probe counts fully inside its parallax box (the
+// surfaces of a room lie on its box's faces) and fades out over probe_blend metres
+// beyond it, so that neighbouring boxes blend across their shared faces.
 vec4 probe_reflection(vec3 P, vec3 R, float lod) {
     vec3 sum = vec3(0.0);
     float weight = 0.0;
@@ -96,11 +97,11 @@ vec4 probe_reflection(vec3 P, vec3 R, float lod) {
     for (uint i = 0u; i < pc_baked.probe_count; ++i) {
         ReflectionProbe p = pc_baked.probes.probes[i];
         vec3 lo = p.box_min.xyz, hi = p.box_max.xyz;
-        if (any(lessThan(P, lo)) || any(greaterThan(P, hi))) continue;
-        vec3 inside = min(P - lo, hi - P);
-        vec3 extent = hi - lo;
-        float blend = min(u_params.probe_blend, 0.5 * min(extent.x, min(extent.y, extent.z)));
-        float w = blend > 0.0 ? saturate(min(inside.x, min(inside.y, inside.z)) / blend) : 1.0;
+        if (any(greaterThan(lo, hi))) continue;  // no box (never measured)
+        // how far outside the box P is (0 inside)
+        float outside = length(max(max(lo - P, P - hi), vec3(0.0)));
+        float blend = u_params.probe_blend;
+        float w = outside <= 0.0 ? 1.0 : (blend > 0.0 ? saturate(1.0 - outside / blend) : 0.0);
         if (w <= 0.0) continue;
         // where the reflected ray leaves the box, seen from where the probe captured
         vec3 t_far = max((hi - P) / Rs, (lo - P) / Rs);
@@ -149,9 +150,8 @@ vec3 baked_light(Surface s, vec3 P, vec3 V, vec2 dfg, vec3 compensation, uint dr
         s.roughness * g_frame.prefiltered_mips).rgb : vec3(0.0);
     vec3 reflected = local.rgb + (1.0 - local.a) * sky_occlusion * sky_specular;
     vec3 specular = reflected * E_spec * compensation;
-    // light the specular lobe reflects does not reach the diffuse layer (as in
-    // image_based_light)
-    vec3 diffuse = E * INV_PI * diffuse_color(s.base_color, s.metallic) * (1.0 - E_spec);
+    vec3 diffuse = E * INV_PI * diffuse_color(s.base_color, s.metallic)
+                 * diffuse_fresnel_weight(f0, saturate(dot(N, V)));
     return (diffuse + specular) * s.occlusion;
 }
 

@@ -92,6 +92,17 @@ vec3 diffuse_color(vec3 base_color, float metallic) {
     return base_color * (1.0 - saturate(metallic));
 }
 
+// What the diffuse lobe of eval_brdf reflects of light arriving evenly from every
+// direction, per unit of diffuse_color: the cosine-weighted mean over the hemisphere of
+// its (1 - F(v.h)), which is (1 - f0) (1 - C(n.v)) with C the cosine-weighted mean of
+// (1 - v.h)^5: 0 head-on, 0.027 at grazing, fit here to a quadrature within 5e-4.
+// Image-based and baked light weight their diffuse lobe by it, as the path tracer does
+// sample by sample.
+vec3 diffuse_fresnel_weight(vec3 f0, float NoV) {
+    float c = 0.027 * pow(1.0 - saturate(NoV), 2.5);
+    return (1.0 - f0) * (1.0 - c);
+}
+
 // Energy lost to single scattering, given the split-sum directional albedo E(N.V, alpha)
 // of the specular lobe with F0 = 1 (dfg.x + dfg.y of the BRDF LUT); the multiple
 // scattering compensation scales the specular lobe by this (Fdez-Aguera 2019, Filament).

@@ -42,11 +42,12 @@ vec3 image_based_light(Surface s, vec3 V, vec2 dfg, vec3 compensation) {
     float lod = s.roughness * g_frame.prefiltered_mips;
     vec3 prefiltered =
         textureLod(bindless_cubemaps[nonuniformEXT(g_frame.prefiltered_cubemap)], R, lod).rgb;
-    // E: the specular lobe's directional albedo. Light it reflects does not reach the
-    // diffuse layer, as (1 - F) weights the diffuse lobe of the direct light.
+    // E: the specular lobe's directional albedo; the diffuse lobe is weighted by the
+    // mean of its (1 - F), as the direct light's is by its (1 - F) per light
     vec3 E = f0 * dfg.x + dfg.y;
     vec3 specular = prefiltered * E * compensation;
-    vec3 diffuse = irradiance * diffuse_color(s.base_color, s.metallic) * (1.0 - E);
+    vec3 diffuse = irradiance * diffuse_color(s.base_color, s.metallic)
+                 * diffuse_fresnel_weight(f0, saturate(dot(N, V)));
     return (diffuse + specular) * s.occlusion * g_frame.env_intensity;
 }
 

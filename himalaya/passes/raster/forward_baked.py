@@ -5,9 +5,11 @@ Diffuse: the lightmap's irradiance, turned to the normal-mapped normal by the te
 L1 harmonics (in place of the sky's irradiance for lightmapped geometry: the bake holds
 the environment's and emitters' light and the bounces of the sun and punctual lights,
 which stay real time). Specular: the reflection probes, box-projected for parallax and
-blended by how deep the point lies inside each probe's box, the sky's prefiltered map
+blended where their boxes meet, the sky's prefiltered map
 behind them, darkened by a specular occlusion from the lightmap's irradiance against the
-sky's unoccluded one. Draws without lightmap texels take the sky's irradiance.
+sky's unoccluded one. Draws without lightmap texels take the sky's irradiance. Both lobes
+are weighted as the path tracer's BRDF weights them (diffuse by the mean of its 1 - F,
+specular by the split sum's DFG terms), so that with a converged bake the two agree.
 
 The application imports the bake as persistent images (himalaya.scene.gpu.baked_light)
 and gives the scene the feature ``lightmapped``; without a bake the pass is culled. The
@@ -49,8 +51,9 @@ class ForwardBaked(Forward):
     uniform_params = True
 
     class Params(PassParams):
-        probe_blend: float = knob(0.5, "distance inside a probe's box over which its "
-                                  "weight grows from 0 on the faces to 1", unit="m", ge=0.0)
+        probe_blend: float = knob(0.5, "distance beyond a probe's box over which its "
+                                  "weight falls from 1 (anywhere inside) to 0, so that "
+                                  "neighbouring boxes blend", unit="m", ge=0.0)
         specular_occlusion: float = knob(1.0, "how far the lightmap's occlusion darkens "
                                          "the sky's reflection: 0 not at all, 1 fully",
                                          ge=0.0, le=1.0)
