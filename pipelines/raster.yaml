@@ -50,7 +50,7 @@ passes:
     writes: {color: hdr_ms}
   forward_baked:  # forward, its indirect light from the bake
     type: forward_baked
-    params: {probe_blend: 0.5, specular_occlusion: 1.0}
+    params: {probe_blend: 0.5, parallax: 1.0, specular_occlusion: 1.0}
     reads: {commands: camera_draws, depth: depth_ms, shadow_map: shadow_map,
             cascades: cascades, light_grid: light_grid, irradiance: baked_irradiance,
             sh_r: baked_sh_r, sh_g: baked_sh_g, sh_b: baked_sh_b, probes: baked_probes}

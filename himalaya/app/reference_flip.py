@@ -11,6 +11,7 @@ view, the size, the samples and the path tracer's pipeline file.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import io
 import json
@@ -54,10 +55,11 @@ def flip_score(reference: np.ndarray, test: np.ndarray) -> FlipScore:
 
 def reference_radiance(scene: Any, *, size: tuple[int, int], spp: int, env: Any,
                        camera: int | None = None, ctx: Any = None,
-                       cache: Path | None | bool = True) -> np.ndarray:
+                       cache: Path | bool = True, max_bounces: int | None = None
+                       ) -> np.ndarray:
     """The path tracer's (h, w, 3) radiance of ``scene`` (a glTF path or None for the
     built-in scene): from the cache when it holds it; ``cache`` False never caches, a
-    Path caches there."""
+    Path caches there; ``max_bounces`` None: the pipeline file's."""
     from himalaya.app.renderer import Renderer, load_scene
     from himalaya.scene.content_hash import scene_content_hash
     from himalaya.scene.environment import environment_identity
@@ -65,10 +67,11 @@ def reference_radiance(scene: Any, *, size: tuple[int, int], spp: int, env: Any,
     data = load_scene(scene)
     key = hashlib.sha256(json.dumps([
         CACHE_VERSION, scene_content_hash(data), environment_identity(env), list(size), spp,
-        camera, hashlib.sha256(REFERENCE_PIPELINE.read_bytes()).hexdigest(), _denoises()],
+        camera, hashlib.sha256(REFERENCE_PIPELINE.read_bytes()).hexdigest(), _denoises(),
+        max_bounces],
     ).encode()).hexdigest()
     folder = None if cache is False else (cache_root("reference") if cache is True
-                                          else Path(cache))
+                                          else Path(cache))  # type: ignore[arg-type]
     path = None if folder is None else folder / f"{key}.npy"
     if path is not None:
         payload = read_verified(path)
@@ -76,7 +79,9 @@ def reference_radiance(scene: Any, *, size: tuple[int, int], spp: int, env: Any,
             return np.load(io.BytesIO(payload), allow_pickle=False)
     from himalaya.graph.executor import Job
 
-    with Renderer(data, REFERENCE_PIPELINE, size=size, env=env, camera=camera, ctx=ctx) as r:
+    overrides = {} if max_bounces is None else {"trace": {"max_bounces": max_bounces}}
+    with Renderer(data, REFERENCE_PIPELINE, size=size, env=env, camera=camera, ctx=ctx,
+                  overrides=overrides) as r:
         r.executor.run(Job(spp, name="reference"), progress=False)
         radiance = (r.denoised(hdr=True) if _denoises()
                     else r.executor.readback(r.hdr_resource()))[..., :3]
@@ -84,10 +89,8 @@ def reference_radiance(scene: Any, *, size: tuple[int, int], spp: int, env: Any,
     if path is not None:
         buf = io.BytesIO()
         np.save(buf, radiance)
-        try:
+        with contextlib.suppress(OSError):  # an unwritable cache costs time, not the result
             write_atomic(path, buf.getvalue())
-        except OSError:
-            pass  # an unwritable cache costs time, never the result
     return radiance
 
 

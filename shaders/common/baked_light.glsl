@@ -106,8 +106,8 @@ vec4 probe_reflection(vec3 P, vec3 R, float lod) {
         // where the reflected ray leaves the box, seen from where the probe captured
         vec3 t_far = max((hi - P) / Rs, (lo - P) / Rs);
         float t = max(min(t_far.x, min(t_far.y, t_far.z)), 0.0);
-        vec3 dir = safe_normalize(P + t * R - p.position.xyz, R);
-        sum += w * max(PROBE_SAMPLE(dir, i, lod).rgb, vec3(0.0));
+        vec3 dir = safe_normalize(mix(R, P + t * R - p.position.xyz, u_params.parallax), R);
+        sum += w * sanitize(PROBE_SAMPLE(dir, i, lod).rgb);
         weight += w;
     }
 #endif

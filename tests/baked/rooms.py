@@ -43,7 +43,7 @@ def room(folder: Path, name: str = "room", *, mirror_floor: bool = False) -> Pat
     near-mirror metal floor, so a reflection shows which wall it comes from), a red box
     on the floor and the panel, with a camera at one end looking down the room."""
     b = GltfBuilder()
-    w, h, d = SIZE
+    _, h, d = SIZE
     centre = (0.0, h / 2, 0.0)
     grey = pbr(b, "walls", (0.6, 0.6, 0.6), roughness=0.8)
     faces: dict[str, int] = dict.fromkeys(("+x", "-x", "+y", "-y", "+z", "-z"), grey)

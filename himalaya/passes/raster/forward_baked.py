@@ -54,6 +54,10 @@ class ForwardBaked(Forward):
         probe_blend: float = knob(0.5, "distance beyond a probe's box over which its "
                                   "weight falls from 1 (anywhere inside) to 0, so that "
                                   "neighbouring boxes blend", unit="m", ge=0.0)
+        parallax: float = knob(1.0, "how far reflected rays are projected onto a "
+                               "probe's box before its cube is looked up: 1 fully "
+                               "(parallax-corrected), 0 not at all (the cube as if its "
+                               "surroundings were infinitely far)", ge=0.0, le=1.0)
         specular_occlusion: float = knob(1.0, "how far the lightmap's occlusion darkens "
                                          "the sky's reflection: 0 not at all, 1 fully",
                                          ge=0.0, le=1.0)

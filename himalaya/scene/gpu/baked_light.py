@@ -60,8 +60,10 @@ class BakedLight:
     def _adopt(self, name: str, desc: ImageDesc, levels: list[np.ndarray], key: str) -> None:
         handle = self.ctx.resources.create_image(f"bake:{name}", desc)
         try:
-            # past the half range a texel would become infinite: the largest half instead
-            write_image(self.ctx, handle, [np.clip(level, -HALF_MAX, HALF_MAX)
+            # past the half range a texel would become infinite: the largest half
+            # instead; a damaged file's NaN becomes no light rather than a black hole
+            # that bilinear filtering spreads
+            write_image(self.ctx, handle, [np.nan_to_num(np.clip(level, -HALF_MAX, HALF_MAX))
                                            for level in levels], STORE_LAYOUT)
         except BaseException:
             self.ctx.resources.destroy(handle)

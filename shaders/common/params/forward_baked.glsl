@@ -7,6 +7,7 @@
 
 layout(set = 2, binding = PARAMS_BINDING, std140) uniform Params {
     float probe_blend;  // m
+    float parallax;
     float specular_occlusion;
 } u_params;
 
