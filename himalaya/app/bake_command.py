@@ -374,6 +374,7 @@ def _finish_probes(setup: BakeSetup, r: Any,
             index=index, file=probe_file(index), format="bc6h" if fmt == "bc6h" else "rgba16f",
             position=m.probe.position,
             box_min=m.probe.box[0], box_max=m.probe.box[1], origin=m.probe.origin,
+            open_faces=m.probe.open_faces,
             backface_share=round(m.backface_share, 6)))
     settings = ProbeSettings(face_size=n, mips=capture.chain_mips,
                              filter_samples=capture.filter_samples,

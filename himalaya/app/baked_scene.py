@@ -78,7 +78,7 @@ def find_bake(scene: SceneData, environment: str, folder: str | Path | None = No
                     "bake again", where)
         return None
     probes = tuple(ReflectionProbe(tuple(p.position), (tuple(p.box_min), tuple(p.box_max)),
-                                   p.origin) for p in manifest.probes)
+                                   p.origin, tuple(p.open_faces)) for p in manifest.probes)
     return BakedScene(replace(prepared, probes=probes), bake)
 
 

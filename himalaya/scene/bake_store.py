@@ -80,6 +80,8 @@ class ProbeRecord(_Model):
     box_min: tuple[float, float, float]  # the parallax box
     box_max: tuple[float, float, float]
     origin: str  # "auto" (the grid) or the probe file it came from
+    # per face (+X, -X, +Y, -Y, +Z, -Z): its rays escape, so lookups there see far away
+    open_faces: tuple[bool, bool, bool, bool, bool, bool]
     backface_share: float  # of its rays: how far it is from counting as inside geometry
 
 

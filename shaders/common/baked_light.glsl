@@ -83,39 +83,48 @@ float specular_occlusion(float NoV, float visibility, float alpha) {
     return saturate(pow(NoV + visibility, exp2(-16.0 * alpha - 1.0)) - 1.0 + visibility);
 }
 
-// The probes' reflected radiance along R at P (rgb) and the weight they hold (a, at
-// most 1; the rest is the sky's). A probe counts fully inside its parallax box (the
-// surfaces of a room lie on its box's faces) and fades out over probe_blend metres
-// beyond it, so that neighbouring boxes blend across their shared faces.
+// The probes' reflected radiance along R at P (rgb) and how much of the reflection they
+// cover (a, at most 1; the rest is the sky's). A probe covers fully inside its parallax
+// box (a room's surfaces lie on its faces) and fades out over probe_blend metres beyond
+// it, so that neighbouring boxes blend across their shared faces; where boxes overlap,
+// the one P lies deeper inside (the more local view) weighs more. A reflected ray is
+// projected onto the box's closed faces; through an open one (the probe's rays escaped
+// there: the sky) what it sees is far, and the cube is read along the ray itself.
 vec4 probe_reflection(vec3 P, vec3 R, float lod) {
     vec3 sum = vec3(0.0);
-    float weight = 0.0;
+    float preference = 0.0;
+    float coverage = 0.0;
 #ifdef PROBES
     // a direction with no zero component: the box's slabs then give finite distances
     vec3 Rs = mix(R, sign(R) * 1e-6, lessThan(abs(R), vec3(1e-6)));
     Rs = mix(Rs, vec3(1e-6), equal(Rs, vec3(0.0)));
+    float blend = max(u_params.probe_blend, 1e-4);
     for (uint i = 0u; i < pc_baked.probe_count; ++i) {
         ReflectionProbe p = pc_baked.probes.probes[i];
         vec3 lo = p.box_min.xyz, hi = p.box_max.xyz;
         if (any(greaterThan(lo, hi))) continue;  // no box (never measured)
-        // how far outside the box P is (0 inside)
         float outside = length(max(max(lo - P, P - hi), vec3(0.0)));
-        float blend = u_params.probe_blend;
-        float w = outside <= 0.0 ? 1.0 : (blend > 0.0 ? saturate(1.0 - outside / blend) : 0.0);
-        if (w <= 0.0) continue;
-        // where the reflected ray leaves the box, seen from where the probe captured
+        float c = saturate(1.0 - outside / blend);
+        if (c <= 0.0) continue;
+        vec3 inside = min(P - lo, hi - P);
+        float depth = max(min(inside.x, min(inside.y, inside.z)), 0.0);
+        float w = c * (blend + depth);
+        // the distance to where the ray leaves the box, through a closed face
         vec3 t_far = max((hi - P) / Rs, (lo - P) / Rs);
+        uint open = uint(p.position.w);
+        for (int k = 0; k < 3; ++k) {
+            uint face = uint(2 * k) + (Rs[k] > 0.0 ? 0u : 1u);
+            if (((open >> face) & 1u) != 0u) t_far[k] = 1e30;
+        }
         float t = max(min(t_far.x, min(t_far.y, t_far.z)), 0.0);
-        vec3 dir = safe_normalize(mix(R, P + t * R - p.position.xyz, u_params.parallax), R);
+        vec3 projected = t < 1e29 ? safe_normalize(P + t * R - p.position.xyz, R) : R;
+        vec3 dir = safe_normalize(mix(R, projected, u_params.parallax), R);
         sum += w * sanitize(PROBE_SAMPLE(dir, i, lod).rgb);
-        weight += w;
+        preference += w;
+        coverage = max(coverage, c);
     }
 #endif
-    if (weight > 1.0) {
-        sum /= weight;
-        weight = 1.0;
-    }
-    return vec4(sum, weight);
+    return vec4(preference > 0.0 ? sum / preference : vec3(0.0), coverage);
 }
 
 // Image-based light from the bake: what image_based_light gives from the sky alone.
@@ -148,7 +157,7 @@ vec3 baked_light(Surface s, vec3 P, vec3 V, vec2 dfg, vec3 compensation, uint dr
     vec3 sky_specular = sky ? g_frame.env_intensity * textureLod(
         bindless_cubemaps[nonuniformEXT(g_frame.prefiltered_cubemap)], R,
         s.roughness * g_frame.prefiltered_mips).rgb : vec3(0.0);
-    vec3 reflected = local.rgb + (1.0 - local.a) * sky_occlusion * sky_specular;
+    vec3 reflected = local.rgb * local.a + (1.0 - local.a) * sky_occlusion * sky_specular;
     vec3 specular = reflected * E_spec * compensation;
     vec3 diffuse = E * INV_PI * diffuse_color(s.base_color, s.metallic)
                  * diffuse_fresnel_weight(f0, saturate(dot(N, V)));

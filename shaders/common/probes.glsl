@@ -7,7 +7,7 @@
 #extension GL_EXT_buffer_reference : require
 
 struct ReflectionProbe {
-    vec4 position;  // xyz metres
+    vec4 position;  // xyz metres; w: bit i set where face i's rays escape (no parallax)
     vec4 box_min;   // xyz: the parallax box (zero until the bake measures it)
     vec4 box_max;
 };

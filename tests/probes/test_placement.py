@@ -141,15 +141,18 @@ def test_the_box_of_a_probe_in_a_room_is_the_room():
     np.testing.assert_allclose(m.probe.box[0], ROOM[0], atol=1e-9)
     np.testing.assert_allclose(m.probe.box[1], ROOM[1], atol=1e-9)
     assert m.probe.position == probe.position
+    assert m.probe.open_faces == (False,) * 6
 
 
-def test_a_face_whose_rays_escape_gets_the_scene_bounds():
+def test_a_face_whose_rays_escape_gets_the_scene_bounds_and_is_open():
+    """Open: the raster path's lookups project no parallax through it (the sky is far)."""
     p = np.array([0.5, 1.0, 0.2])
     scene_bounds = (ROOM[0] - 5.0, ROOM[1] + 5.0)
     (m,) = measure_probes((ReflectionProbe(tuple(p)),), room_hits(p, 16, open_top=True)[None],
                           scene_bounds, 0.1)
     assert m.probe.box[1][1] == pytest.approx(scene_bounds[1][1])
     assert m.probe.box[1][0] == pytest.approx(ROOM[1][0])
+    assert m.probe.open_faces == (False, False, True, False, False, False)  # +Y
 
 
 def test_a_probe_seeing_back_faces_is_left_out_and_a_given_box_is_kept():
@@ -228,3 +231,13 @@ def test_one_probe_over_a_floor_is_the_one_above_it():
     scene = scene_of((plane(4.0), at((0.0, 0.0, 0.0))))
     (probe,) = place_probes(scene, ProbePlacementParams(max_probes=1))
     assert probe.position[1] > 0.0
+
+
+def test_the_probe_table_holds_the_open_faces_as_bits():
+    from himalaya.scene.gpu.probe_table import probe_table
+
+    probe = ReflectionProbe((1.0, 2.0, 3.0), ((0.0, 0.0, 0.0), (4.0, 4.0, 4.0)),
+                            open_faces=(False, False, True, False, False, True))
+    row = probe_table((probe,))[0]
+    assert tuple(row["position"]) == (1.0, 2.0, 3.0, float(4 + 32))
+    assert tuple(row["box_max"][:3]) == (4.0, 4.0, 4.0)

@@ -76,7 +76,9 @@ DRAW_LIGHTMAP = _dtype([
 # One reflection probe (shaders/common/probes.glsl): where it captures from and the box
 # its lookups correct parallax with (the bake fills the box in; zero until then).
 REFLECTION_PROBE = _dtype([
-    ("position", ("<f4", 4), 0),  # xyz metres; w unused
+    # xyz metres; w: the open faces (rays escape: no parallax), bit i for face i of
+    # +X, -X, +Y, -Y, +Z, -Z, as a float
+    ("position", ("<f4", 4), 0),
     ("box_min", ("<f4", 4), 16),  # xyz; w unused
     ("box_max", ("<f4", 4), 32),  # xyz; w unused
 ], 48)

@@ -13,6 +13,7 @@ def probe_table(probes: tuple[ReflectionProbe, ...]) -> np.ndarray:
     table = np.zeros(len(probes), REFLECTION_PROBE)
     for row, probe in zip(table, probes, strict=True):
         row["position"][:3] = probe.position
+        row["position"][3] = sum(1 << i for i, o in enumerate(probe.open_faces) if o)
         if probe.box is not None:
             row["box_min"][:3] = probe.box[0]
             row["box_max"][:3] = probe.box[1]

@@ -14,3 +14,6 @@ class ReflectionProbe:
     position: tuple[float, float, float]  # metres, world space
     box: tuple[tuple[float, float, float], tuple[float, float, float]] | None = None
     origin: str = "auto"  # "auto" (placed on the grid) or the file it came from
+    # per box face (+X, -X, +Y, -Y, +Z, -Z): the probe's rays through it mostly escape
+    # the scene (the sky), so a lookup projects no parallax there: what it sees is far
+    open_faces: tuple[bool, ...] = (False,) * 6

@@ -11,13 +11,15 @@ through the middle of that cube face (within ``_CENTRE`` of its centre in face
 coordinates, about 14 degrees of the axis) hit, measured along the axis: the walls of a
 room, with the odd ray that meets a table ignored; the face's outer rays would meet the
 floor and ceiling of a room longer than it is high. A face whose middle rays mostly
-escape gets the scene's bounds there instead. A box given by the probe's file is kept as
-it is.
+escape gets the scene's bounds there instead and counts as open: what is seen through
+it (the sky) is far, and a lookup projects no parallax there. A box given by the probe's
+file is kept as it is, closed.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -60,16 +62,18 @@ def measure_probes(probes: tuple[ReflectionProbe, ...], hits: np.ndarray,
         drawn = h[..., 3]
         total = float(drawn.sum())
         back = float((h[..., 2] * drawn).sum() / total) if total > 0 else 0.0
-        box = probe.box if probe.box is not None else _measured_box(
-            np.asarray(probe.position, np.float64), h, dirs, lo, hi, margin)
-        measured = ReflectionProbe(probe.position, box, probe.origin)
+        box, open_faces = (probe.box, (False,) * 6) if probe.box is not None else \
+            _measured_box(np.asarray(probe.position, np.float64), h, dirs, lo, hi, margin)
+        measured = ReflectionProbe(probe.position, box, probe.origin, open_faces)
         out.append(MeasuredProbe(measured, back, total > 0 and back <= backface_threshold))
     return out
 
 
 def _measured_box(p: np.ndarray, h: np.ndarray, dirs: np.ndarray, lo: np.ndarray,
-                  hi: np.ndarray, margin: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
+                  hi: np.ndarray, margin: float) -> tuple[Any, tuple[bool, ...]]:
+    """((lo, hi), open faces)."""
     box_lo, box_hi = lo.copy(), hi.copy()
+    open_faces = [True] * 6
     n = h.shape[1]
     c = np.abs(2.0 * (np.arange(n) + 0.5) / n - 1.0)
     # at least the texels nearest the centre, whatever the face size
@@ -77,6 +81,7 @@ def _measured_box(p: np.ndarray, h: np.ndarray, dirs: np.ndarray, lo: np.ndarray
     for face, (axis, sign) in enumerate(FACE_AXES):
         hit = (h[face, ..., 1] >= _HIT) & middle
         if hit.sum() >= _HIT * middle.sum():
+            open_faces[face] = False
             reach = p[axis] + h[face, ..., 0][hit] * dirs[face, ..., axis][hit]
             if sign > 0:
                 box_hi[axis] = float(np.median(reach))
@@ -85,4 +90,5 @@ def _measured_box(p: np.ndarray, h: np.ndarray, dirs: np.ndarray, lo: np.ndarray
     # a lookup projects onto the box from inside: the probe must be in it
     box_lo = np.minimum(box_lo, p - margin)
     box_hi = np.maximum(box_hi, p + margin)
-    return tuple(float(v) for v in box_lo), tuple(float(v) for v in box_hi)
+    box = (tuple(float(v) for v in box_lo), tuple(float(v) for v in box_hi))
+    return box, tuple(open_faces)
