@@ -87,17 +87,18 @@ float specular_occlusion(float NoV, float visibility, float alpha) {
 // cover (a, at most 1; the rest is the sky's). A probe covers fully inside its parallax
 // box (a room's surfaces lie on its faces) and fades out over probe_blend metres beyond
 // it, so that neighbouring boxes blend across their shared faces; where boxes overlap,
-// the one P lies deeper inside (the more local view) weighs more. A reflected ray is
+// the one P lies deeper inside (the more local view) weighs more, and the two that weigh
+// most are blended. A reflected ray is
 // projected onto the box's closed faces; through an open one (the probe's rays escaped
 // there: the sky) what it sees is far, and the cube is read along the ray itself.
 vec4 probe_reflection(vec3 P, vec3 R, float lod) {
     vec3 sum = vec3(0.0);
-    float preference = 0.0;
     float coverage = 0.0;
 #ifdef PROBES
-    // a direction with no zero component: the box's slabs then give finite distances
-    vec3 Rs = mix(R, sign(R) * 1e-6, lessThan(abs(R), vec3(1e-6)));
-    Rs = mix(Rs, vec3(1e-6), equal(Rs, vec3(0.0)));
+    // the two probes that weigh most (a third adds little and costs a cube lookup per
+    // sample: with every box covering an open scene, all of them would be read)
+    uint best[2] = uint[2](0xFFFFFFFFu, 0xFFFFFFFFu);
+    float weight[2] = float[2](0.0, 0.0);
     float blend = max(u_params.probe_blend, 1e-4);
     for (uint i = 0u; i < pc_baked.probe_count; ++i) {
         ReflectionProbe p = pc_baked.probes.probes[i];
@@ -106,25 +107,42 @@ vec4 probe_reflection(vec3 P, vec3 R, float lod) {
         float outside = length(max(max(lo - P, P - hi), vec3(0.0)));
         float c = saturate(1.0 - outside / blend);
         if (c <= 0.0) continue;
+        coverage = max(coverage, c);
         vec3 inside = min(P - lo, hi - P);
-        float depth = max(min(inside.x, min(inside.y, inside.z)), 0.0);
-        float w = c * (blend + depth);
+        float w = c * (blend + max(min(inside.x, min(inside.y, inside.z)), 0.0));
+        if (w > weight[0]) {
+            best[1] = best[0];
+            weight[1] = weight[0];
+            best[0] = i;
+            weight[0] = w;
+        } else if (w > weight[1]) {
+            best[1] = i;
+            weight[1] = w;
+        }
+    }
+    // a direction with no zero component: the box's slabs then give finite distances
+    vec3 Rs = mix(R, sign(R) * 1e-6, lessThan(abs(R), vec3(1e-6)));
+    Rs = mix(Rs, vec3(1e-6), equal(Rs, vec3(0.0)));
+    for (int k = 0; k < 2; ++k) {
+        if (best[k] == 0xFFFFFFFFu) break;
+        ReflectionProbe p = pc_baked.probes.probes[best[k]];
+        vec3 lo = p.box_min.xyz, hi = p.box_max.xyz;
         // the distance to where the ray leaves the box, through a closed face
         vec3 t_far = max((hi - P) / Rs, (lo - P) / Rs);
         uint open = uint(p.position.w);
-        for (int k = 0; k < 3; ++k) {
-            uint face = uint(2 * k) + (Rs[k] > 0.0 ? 0u : 1u);
-            if (((open >> face) & 1u) != 0u) t_far[k] = 1e30;
+        for (int a = 0; a < 3; ++a) {
+            uint face = uint(2 * a) + (Rs[a] > 0.0 ? 0u : 1u);
+            if (((open >> face) & 1u) != 0u) t_far[a] = 1e30;
         }
         float t = max(min(t_far.x, min(t_far.y, t_far.z)), 0.0);
         vec3 projected = t < 1e29 ? safe_normalize(P + t * R - p.position.xyz, R) : R;
         vec3 dir = safe_normalize(mix(R, projected, u_params.parallax), R);
-        sum += w * sanitize(PROBE_SAMPLE(dir, i, lod).rgb);
-        preference += w;
-        coverage = max(coverage, c);
+        sum += weight[k] * sanitize(PROBE_SAMPLE(dir, best[k], lod).rgb);
     }
+    float total = weight[0] + weight[1];
+    sum = total > 0.0 ? sum / total : vec3(0.0);
 #endif
-    return vec4(preference > 0.0 ? sum / preference : vec3(0.0), coverage);
+    return vec4(sum, coverage);
 }
 
 // Image-based light from the bake: what image_based_light gives from the sky alone.

@@ -19,7 +19,10 @@ from himalaya.app.reference_flip import flip_score, reference_radiance
 from himalaya.app.renderer import Renderer
 from tests.baked.rooms import room, room_bounds
 
-pytestmark = pytest.mark.gpu
+pytestmark = [pytest.mark.gpu, pytest.mark.skipif(
+    __import__("importlib").util.find_spec("pyoidn") is None,
+    reason="a bake and a reference this close at lavapipe's sample counts need OIDN "
+           "(pyoidn)")]
 SIZE = (128, 96)
 BOUNCES = 4
 

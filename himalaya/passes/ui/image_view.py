@@ -121,8 +121,9 @@ class ImageView(Pass):
     @classmethod
     def declare(cls, params: PassParams, settings: Mapping[str, Any]) -> Sequence[Slot]:
         return [
-            # nearest: the shader texelFetches; the sampler only completes the descriptor
-            sampled("source", formats=SOURCE_FORMATS, sampler="nearest_clamp"),
+            # nearest: the shader texelFetches; the sampler only completes the descriptor.
+            # A cube (a bake's probes) is seen as its faces, layers of a 2D array
+            sampled("source", formats=SOURCE_FORMATS, sampler="nearest_clamp", view="array"),
             storage_write("out", ImageSpec("rgba8")),
         ]
 
