@@ -30,6 +30,8 @@ def main() -> None:
     ap.add_argument("--work", default="/tmp/baked_vs_reference")
     ap.add_argument("--cases", nargs="+", default=["room", "default", "helmet"])
     ap.add_argument("--no-denoise", action="store_true", help="bake without OIDN")
+    ap.add_argument("--variant", action="append", default=[], metavar="PASS.PARAM=V,...",
+                    help="also score the bake with these raster parameters (repeatable)")
     args = ap.parse_args()
     import os
 
@@ -68,8 +70,11 @@ def main() -> None:
             ref = reference_radiance(scene, size=size, spp=args.spp, env=environment, ctx=ctx)
             traced = time.perf_counter() - started
             scores = {}
-            for label, bake in (("with", out), ("without", "none")):
-                with Renderer(scene, size=size, env=environment, ctx=ctx, bake=bake) as r:
+            runs = [("with", out, {}), ("without", "none", {})]
+            runs += [(variant, out, _overrides(variant)) for variant in args.variant]
+            for label, bake, overrides in runs:
+                with Renderer(scene, size=size, env=environment, ctx=ctx, bake=bake,
+                              overrides=overrides) as r:
                     image = r.render_hdr(2)[..., :3]
                     show = r.display_transform()
                 scores[label] = flip_score(show(ref), show(image))
@@ -77,8 +82,19 @@ def main() -> None:
                   f"{density:g} texels/m in {baked:.0f} s, reference {args.spp} spp in "
                   f"{traced:.0f} s): with the bake {scores['with']}; without "
                   f"{scores['without']}", flush=True)
+            for variant in args.variant:
+                print(f"  {name} with the bake, {variant}: {scores[variant]}", flush=True)
     finally:
         ctx.destroy()
+
+
+def _overrides(variant: str) -> dict[str, dict[str, float]]:
+    out: dict[str, dict[str, float]] = {}
+    for item in variant.split(","):
+        key, value = item.split("=")
+        pass_name, param = key.split(".")
+        out.setdefault(pass_name, {})[param] = float(value)
+    return out
 
 
 if __name__ == "__main__":

@@ -16,7 +16,7 @@ for what in "$@"; do
     room|default|helmet)
       # no OIDN on this machine: more samples instead
       python3 tools/baked_vs_reference.py --size 640x480 --spp 4096 --bake-spp 4096 \
-        --density 16 --no-denoise --work /tmp/bvr --cases "$what" 2>&1 \
+        --density 16 --no-denoise --work /tmp/bvr --cases "$what" ${VARIANTS:-} 2>&1 \
         | grep -v "^wrote\|^note" ;;
     bench-*)
       for name in ${what#bench-}; do

@@ -83,20 +83,21 @@ float specular_occlusion(float NoV, float visibility, float alpha) {
     return saturate(pow(NoV + visibility, exp2(-16.0 * alpha - 1.0)) - 1.0 + visibility);
 }
 
-// The probes' reflected radiance along R at P (rgb) and how much of the reflection they
-// cover (a, at most 1; the rest is the sky's). A probe covers fully inside its parallax
+// The probes' reflected radiance along R at P (rgb) and how much of the reflection is
+// theirs (a, at most 1; the rest is the sky's). A probe covers fully inside its parallax
 // box (a room's surfaces lie on its faces) and fades out over probe_blend metres beyond
-// it, so that neighbouring boxes blend across their shared faces; where boxes overlap,
-// the one P lies deeper inside (the more local view) weighs more, and the two that weigh
-// most are blended. A reflected ray is
-// projected onto the box's closed faces; through an open one (the probe's rays escaped
-// there: the sky) what it sees is far, and the cube is read along the ray itself.
+// it, so that neighbouring boxes blend across their shared faces. Of the probes covering
+// P, the two nearest it (the least parallax error; among boxes of different depth around
+// P, the one P lies deeper in) are blended. A reflected ray is projected onto the box's
+// closed faces; one leaving through an open face (the probe's rays escaped there) sees
+// nothing local, and takes the sky's reflection instead (a convex object in the open
+// does not see itself in a probe beside it).
 vec4 probe_reflection(vec3 P, vec3 R, float lod) {
     vec3 sum = vec3(0.0);
     float coverage = 0.0;
 #ifdef PROBES
     // the two probes that weigh most (a third adds little and costs a cube lookup per
-    // sample: with every box covering an open scene, all of them would be read)
+    // sample: where every box covers an open scene, all of them would be read)
     uint best[2] = uint[2](0xFFFFFFFFu, 0xFFFFFFFFu);
     float weight[2] = float[2](0.0, 0.0);
     float blend = max(u_params.probe_blend, 1e-4);
@@ -109,7 +110,9 @@ vec4 probe_reflection(vec3 P, vec3 R, float lod) {
         if (c <= 0.0) continue;
         coverage = max(coverage, c);
         vec3 inside = min(P - lo, hi - P);
-        float w = c * (blend + max(min(inside.x, min(inside.y, inside.z)), 0.0));
+        vec3 to_probe = P - p.position.xyz;
+        float w = c * (blend + max(min(inside.x, min(inside.y, inside.z)), 0.0))
+                / (0.01 + dot(to_probe, to_probe));
         if (w > weight[0]) {
             best[1] = best[0];
             weight[1] = weight[0];
@@ -123,6 +126,7 @@ vec4 probe_reflection(vec3 P, vec3 R, float lod) {
     // a direction with no zero component: the box's slabs then give finite distances
     vec3 Rs = mix(R, sign(R) * 1e-6, lessThan(abs(R), vec3(1e-6)));
     Rs = mix(Rs, vec3(1e-6), equal(Rs, vec3(0.0)));
+    float closed = 0.0;  // the weight of the probes whose faces the ray leaves through
     for (int k = 0; k < 2; ++k) {
         if (best[k] == 0xFFFFFFFFu) break;
         ReflectionProbe p = pc_baked.probes.probes[best[k]];
@@ -135,12 +139,15 @@ vec4 probe_reflection(vec3 P, vec3 R, float lod) {
             if (((open >> face) & 1u) != 0u) t_far[a] = 1e30;
         }
         float t = max(min(t_far.x, min(t_far.y, t_far.z)), 0.0);
-        vec3 projected = t < 1e29 ? safe_normalize(P + t * R - p.position.xyz, R) : R;
+        if (t >= 1e29) continue;  // out through an open face: the sky's
+        vec3 projected = safe_normalize(P + t * R - p.position.xyz, R);
         vec3 dir = safe_normalize(mix(R, projected, u_params.parallax), R);
         sum += weight[k] * sanitize(PROBE_SAMPLE(dir, best[k], lod).rgb);
+        closed += weight[k];
     }
     float total = weight[0] + weight[1];
-    sum = total > 0.0 ? sum / total : vec3(0.0);
+    if (closed > 0.0) sum /= closed;
+    coverage *= total > 0.0 ? closed / total : 0.0;
 #endif
     return vec4(sum, coverage);
 }
