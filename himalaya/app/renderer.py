@@ -79,12 +79,13 @@ class Renderer:
 
         cli_settings = dict((overrides or {}).get("settings", {}))  # --set settings.X=V
         wanted = {**cli_settings, **(settings or {})}
-        loaded = load_scene(scene)
-        self.baked = _find_bake(loaded, pipeline, env, bake)
-        if self.baked is not None:
-            loaded = self.baked.scene
-        self.scene = with_probes(_with_lightmap_uvs(loaded, pipeline, wanted), pipeline,
-                                 wanted)
+        self._source = load_scene(scene)  # as loaded, before any lightmap layout
+        self._env = env
+        self._wanted = wanted
+        self._user_settings = dict(settings or {})
+        self.bake_source = bake  # where this renderer looks for the scene's bake
+        self.baked = _find_bake(self._source, pipeline, env, bake)
+        self.scene = self._prepared_scene(pipeline)
         self._stack = contextlib.ExitStack()
         self.ctx = ctx if ctx is not None else self._stack.enter_context(open_context())
         self.size = size
@@ -99,29 +100,8 @@ class Renderer:
         self._env_mean = 0.0  # the environment's mean radiance, for metering
         try:
             self._setup_lighting(env, env_size)
-            features = set(self.scene.features())
-            if self.ibl is not None:
-                features.add("environment")
-            if self.ctx.caps.ray_tracing:
-                features.add("ray_tracing")
-            # scene_token names this scene's content for persistent images made from it
-            # (a bake's texel G-buffer): no other Renderer's scene shares it
-            settings = {**(settings or {}), "scene_draws": self.gpu_scene.draw_count,
-                        "scene_token": uuid.uuid4().hex}
-            if self.baked is not None:
-                from himalaya.app.baked_scene import BAKE_FEATURE
-                from himalaya.graph.executor.store import PersistentStore
-                from himalaya.scene.gpu.baked_light import BakedLight
-
-                self._baked_light = BakedLight(self.ctx, self.baked.bake,
-                                               PersistentStore.of(self.ctx))
-                features.add(BAKE_FEATURE)
-                settings.update(self.baked.settings())
-            if self.scene.lightmap is not None:  # what the lightmap passes size pages by
-                settings["lightmap_pages"] = self.scene.lightmap.pages
-                settings["lightmap_page_size"] = self.scene.lightmap.page_size
-            if self.scene.probes:  # what the probe pass sizes its cube array by
-                settings["probe_count"] = len(self.scene.probes)
+            self._upload_bake()
+            features, settings = self._scene_options()
             self._options = CompileOptions(viewport=size, features=frozenset(features),
                                            overrides=overrides or {}, settings=settings,
                                            present=present,
@@ -139,7 +119,86 @@ class Renderer:
             raise
         self._write_static_frame_data()
 
+    def _prepared_scene(self, pipeline: str | Path) -> SceneData:
+        """The loaded scene laid out as the pipeline (and the bake found) needs it."""
+        scene = self.baked.scene if self.baked is not None else self._source
+        return with_probes(_with_lightmap_uvs(scene, pipeline, self._wanted), pipeline,
+                           self._wanted)
+
+    def _upload_bake(self) -> None:
+        """The bake found into the persistent store, and the DFG table its specular lobe
+        needs where there is no environment to have baked one."""
+        if self.baked is None:
+            return
+        from himalaya.graph.executor.store import PersistentStore
+        from himalaya.scene.gpu.baked_light import BakedLight
+
+        self._baked_light = BakedLight(self.ctx, self.baked.bake,
+                                       PersistentStore.of(self.ctx))
+        if self.ibl is None and self._dfg is None:
+            # the split sum's DFG terms do not depend on an environment: a black one's
+            # bake gives them
+            from himalaya.scene.ibl.baker import IBLBaker
+
+            self._dfg = IBLBaker(self.ctx).bake_cached(
+                np.zeros((8, 16, 3), np.float32), cube_size=16, irradiance_size=8,
+                specular_mips=2)
+
+    def _scene_options(self) -> tuple[set[str], dict[str, Any]]:
+        """The features and settings the scene, its bake and the device give a compile."""
+        features = set(self.scene.features())
+        if self.ibl is not None:
+            features.add("environment")
+        if self.ctx.caps.ray_tracing:
+            features.add("ray_tracing")
+        # scene_token names this scene's content for persistent images made from it
+        # (a bake's texel G-buffer): no other Renderer's scene shares it
+        settings = {**self._user_settings, "scene_draws": self.gpu_scene.draw_count,
+                    "scene_token": uuid.uuid4().hex}
+        if self.baked is not None:
+            from himalaya.app.baked_scene import BAKE_FEATURE
+
+            features.add(BAKE_FEATURE)
+            settings.update(self.baked.settings())
+        if self.scene.lightmap is not None:  # what the lightmap passes size pages by
+            settings["lightmap_pages"] = self.scene.lightmap.pages
+            settings["lightmap_page_size"] = self.scene.lightmap.page_size
+        if self.scene.probes:  # what the probe pass sizes its cube array by
+            settings["probe_count"] = len(self.scene.probes)
+        return features, settings
+
     # -- public API ------------------------------------------------------------------------
+
+    def reload_bake(self, bake: str | Path = "auto") -> bool:
+        """Look for the scene's bake again (one just made, or ``bake``'s folder) and go
+        on with it, or without one where none fits; True when one is in use. The
+        pipeline, camera and parameter changes stay; the GPU scene is built again (a
+        bake's lightmap UVs split vertices)."""
+        from himalaya.scene.gpu.gpu_scene import GpuScene
+
+        baked = _find_bake(self._source, self.pipeline_file, self._env, bake)
+        if baked is None and self.baked is None:
+            return False
+        self.executor.wait_idle()
+        old_scene, old_pt, old_executor = self.gpu_scene, self.pt_scene, self.executor
+        if self._baked_light is not None:
+            self._baked_light.release()
+            self._baked_light = None
+        self.baked = baked
+        self.scene = self._prepared_scene(self.pipeline_file)
+        self.gpu_scene = GpuScene(self.ctx, self.scene, self._textures)
+        self.pt_scene = None
+        self._upload_bake()
+        features, settings = self._scene_options()
+        self._options = replace(self._options, features=frozenset(features),
+                                settings=settings, overrides=old_executor.options.overrides)
+        self.executor = self._make_executor(self.pipeline_file, old_executor.camera)
+        old_executor.destroy()
+        if old_pt is not None:
+            old_pt.destroy()
+        old_scene.destroy()
+        self._write_static_frame_data()
+        return baked is not None
 
     def set_pipeline(self, pipeline: str | Path, *, keep_params: bool = False,
                      drop: tuple[str, ...] = ()) -> None:
@@ -341,14 +400,6 @@ class Renderer:
         suns = [light for light in self.scene.lights if light.type == "directional"]
         self.sun = suns[0] if suns else None
         if env is None:
-            if self.baked is not None:
-                # the baked light's specular lobe takes the split sum's DFG terms, which
-                # do not depend on an environment: a black one's bake gives them
-                from himalaya.scene.ibl.baker import IBLBaker
-
-                self._dfg = IBLBaker(self.ctx).bake_cached(
-                    np.zeros((8, 16, 3), np.float32), cube_size=16, irradiance_size=8,
-                    specular_mips=2)
             return
         if isinstance(env, np.ndarray):
             equirect = np.asarray(env, np.float32)

@@ -189,3 +189,29 @@ def test_the_path_tracer_panel_shows_the_accumulation_job_progress(make_viewer):
     steps(viewer, 3)
     assert texts["pt/progress"] == f"{monitor.samples - 1} samples (open-ended)"
     assert texts["pt/rate"].endswith(" samples/s") and monitor.run.progress() is None
+
+
+def test_the_bake_button_bakes_in_the_background_and_switches_to_it(make_viewer, tmp_path):
+    """The Scene tab's Bake runs `himalaya bake` beside the viewer (tiny settings here)
+    into the folder the viewer reads (--bake DIR); frames go on meanwhile, and when it
+    ends the raster path shades with it."""
+    import time
+
+    folder = tmp_path / "bake"
+    viewer = started(make_viewer, size=(480, 600), bake=str(folder))
+    viewer.session.bake_args = ("--spp", "1", "--texel-density", "1", "--page-size", "64",
+                                "--probe-size", "4", "--no-denoise")
+    select(viewer, "Scene")
+    assert viewer.renderer.baked is None
+    click(viewer, "bake/start")
+    assert viewer.session.bake is not None
+    deadline = time.monotonic() + 300
+    while viewer.session.bake.state() == "running":
+        assert time.monotonic() < deadline, viewer.session.bake.last_line()
+        steps(viewer, 1)
+    steps(viewer, 2)
+    assert "bake" not in viewer.session.errors
+    assert viewer.renderer.baked is not None
+    assert [p.name for p in viewer.session.plan.passes
+            if p.type.startswith("forward")] == ["forward_baked"]
+    assert "bake/start" in viewer.panels.item_rects  # ready for another

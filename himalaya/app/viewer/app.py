@@ -87,6 +87,7 @@ class Viewer:
                 present=True, compose=self.composer, bake=options.bake)
             self._stack.callback(self.renderer.close)
             self.session = ViewerSession(self.renderer, self.composer)
+            self._stack.callback(self._cancel_bake)
             self.monitor = PathTracingMonitor(self.renderer)
             self._stack.callback(self.monitor.close)
             self.panels = Panels(self.session, self.monitor)
@@ -150,12 +151,20 @@ class Viewer:
             changed = self.watch.take()
             if changed:
                 self.session.apply_file_changes(changed)
+        self.session.poll_bake()  # a background bake that ended: its result goes on screen
         self._draw_ui(now)
         user_shot = self._shot_pending and not capture
         if self._render(capture or user_shot, now) and user_shot:
             self._shot_pending = False
             self._save_user_screenshot()
         return True
+
+    def _cancel_bake(self) -> None:
+        """A bake still running when the viewer closes stops, leaving its checkpoint."""
+        bake = self.session.bake
+        if bake is not None and bake.state() == "running":
+            bake.cancel()
+            bake.wait(30.0)
 
     def _save_user_screenshot(self) -> None:
         path = self.screenshot_path or Path("out") / time.strftime("shot-%Y%m%d-%H%M%S.png")

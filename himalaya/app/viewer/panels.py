@@ -263,6 +263,32 @@ class Panels:
         imgui.text_colored(DIM, f"{mem.allocation_count} allocations in {mem.block_count} "
                            f"blocks, {mem.dedicated_count} dedicated")
         imgui.text(f"resources alive: {r.ctx.resources.live_count()}")
+        self._bake()
+
+    def _bake(self) -> None:
+        """The scene's bake: which one the frame uses, and a button that bakes it anew in
+        the background (the frame switches to the result when it is done)."""
+        s = self.session
+        imgui.separator()
+        baked = s.renderer.baked
+        imgui.text(f"bake: {baked.bake.folder}" if baked is not None else "bake: none")
+        bake = s.bake
+        if bake is not None and bake.state() == "running":
+            _dim_wrapped(bake.last_line() or "starting...")
+            if imgui.button("Cancel bake"):
+                self._act(bake.cancel)
+            self._record("bake/cancel")
+            return
+        why = s.can_bake()
+        if why is not None:
+            _dim_wrapped(f"no bake button: {why}")
+            return
+        if imgui.button("Bake"):
+            self._act(s.start_bake)
+        self._record("bake/start")
+        if bake is not None:
+            imgui.same_line()
+            imgui.text_colored(DIM, f"last bake: {bake.state()}")
 
     def _triangle_count(self, scene: Any) -> int:
         if self._triangles is None or self._triangles[0] is not scene:

@@ -77,6 +77,10 @@ class ViewerSession:
         self.notices: list[Message] = []
         self.timings = TimingHistory()
         self.recompiles = 0
+        self.bake: Any = None  # the background bake (BackgroundBake), once started
+        self._bake_seen: str | None = None  # the ended state poll_bake acted on
+        self._bake_folder: str | Path = "auto"
+        self.bake_args: tuple[str, ...] = ()  # more `himalaya bake` arguments (tests)
 
     # -- reading -------------------------------------------------------------------------
 
@@ -199,6 +203,66 @@ class ViewerSession:
             self.notices.append(Message(f"reloaded {', '.join(sorted(p.name for p in paths))}"))
             self.errors.pop("shader", None)
         return not errors
+
+    # -- the scene's bake, in the background ------------------------------------------
+
+    def can_bake(self) -> str | None:
+        """None when the scene on screen can be baked in the background, else why not."""
+        source = self.renderer.scene.source
+        if source != "builtin:default" and not Path(source).is_file():
+            return "the scene is not a file a bake process could load"
+        return None
+
+    def start_bake(self, extra: tuple[str, ...] = ()) -> bool:
+        """`himalaya bake` of the scene in a process of its own; ``poll_bake`` switches
+        to the result when it ends. ``extra``: more `himalaya bake` arguments."""
+        from himalaya.app.background_bake import BackgroundBake
+        from himalaya.scene.bake_store import default_bake_dir
+        from himalaya.scene.content_hash import scene_content_hash
+
+        why = self.can_bake()
+        if why is not None or (self.bake is not None and self.bake.state() == "running"):
+            return False
+        self._bake_seen = None
+        r = self.renderer
+        source = r.scene.source
+        # into the folder the renderer reads (--bake DIR), else the cache's for the scene
+        named = str(r.bake_source) not in ("auto", "none")
+        out = Path(r.bake_source) if named else default_bake_dir(scene_content_hash(r._source))
+        self._bake_folder = out if named else "auto"
+        self.bake = BackgroundBake(None if source == "builtin:default" else source, r._env,
+                                   out, extra or self.bake_args)
+        self.notices.append(Message(f"baking the scene in the background into {out}"))
+        return True
+
+    def poll_bake(self) -> str | None:
+        """Once a frame: when the background bake has ended, render with its result (or
+        say why not). Returns its state, None when there is none."""
+        if self.bake is None:
+            return None
+        state = self.bake.state()
+        if state == "running" or self._bake_seen == state:
+            return state
+        self._bake_seen = state
+        if state == "done":
+            ok = self._attempt(self._use_bake, "use the new bake", "bake")
+            if ok:
+                self.notices.append(Message("the bake is done: rendering with it"
+                                            if self.renderer.baked is not None else
+                                            "the bake is done, but this pipeline does not "
+                                            "read one"))
+        elif state == "failed":
+            self.errors["bake"] = Message(f"the bake failed: {self.bake.last_line()} "
+                                          f"(log: {self.bake.log_path})")
+        return state
+
+    def _use_bake(self) -> None:
+        pick, self.composer.pick = self.composer.pick, None  # its image may be gone
+        try:
+            self.renderer.reload_bake(self._bake_folder)
+        except BaseException:
+            self.composer.pick = pick
+            raise
 
     # -- internals -----------------------------------------------------------------------
 
