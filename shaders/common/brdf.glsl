@@ -95,11 +95,11 @@ vec3 diffuse_color(vec3 base_color, float metallic) {
 // What the diffuse lobe of eval_brdf reflects of light arriving evenly from every
 // direction, per unit of diffuse_color: the cosine-weighted mean over the hemisphere of
 // its (1 - F(v.h)), which is (1 - f0) (1 - C(n.v)) with C the cosine-weighted mean of
-// (1 - v.h)^5: 0 head-on, 0.027 at grazing, fit here to a quadrature within 5e-4.
+// (1 - v.h)^5: 0 head-on, 0.028 at grazing, fit here to a quadrature within 5e-4.
 // Image-based and baked light weight their diffuse lobe by it, as the path tracer does
 // sample by sample.
 vec3 diffuse_fresnel_weight(vec3 f0, float NoV) {
-    float c = 0.027 * pow(1.0 - saturate(NoV), 2.5);
+    float c = 0.0277 * pow(1.0 - saturate(NoV), 2.525);
     return (1.0 - f0) * (1.0 - c);
 }
 

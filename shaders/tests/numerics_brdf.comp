@@ -27,6 +27,7 @@ const uint OP_PERTURB = 8u;
 const uint OP_SAFE_NORMALIZE = 9u;
 const uint OP_SATURATE = 10u;
 const uint OP_G1_OVER_NOV = 11u;
+const uint OP_DIFFUSE_FRESNEL = 12u;
 
 void main() {
     uint i = gl_GlobalInvocationID.x;
@@ -77,6 +78,9 @@ void main() {
         break;
     case OP_G1_OVER_NOV:
         x.x = smith_ggx_g1_over_nov(r.a.x, r.a.y);
+        break;
+    case OP_DIFFUSE_FRESNEL:
+        x.xyz = diffuse_fresnel_weight(r.a.xyz, r.a.w);
         break;
     default:
         x = vec4(-1.0);

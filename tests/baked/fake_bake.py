@@ -41,18 +41,21 @@ def small_scene() -> SceneData:
 
 
 def write_fake_bake(folder: Path, scene: SceneData, env: str = "sky",
-                    shift: int = 0) -> Path:
-    """A whole bake folder of ``scene`` (texels of 1 W/m², one probe) as `himalaya bake`
-    lays it out; ``shift`` moves the first placement (another layout)."""
+                    shift: int = 0, texels: dict[str, float] | None = None,
+                    radiance: float = 0.5) -> Path:
+    """A whole bake folder of ``scene`` (texels of 1 W/m², one probe of ``radiance``) as
+    `himalaya bake` lays it out; ``shift`` moves the first placement (another layout);
+    ``texels``: another value for every texel of the images named."""
     layout = prepare_lightmap_uvs(scene, PARAMS).scene.lightmap
     assert layout is not None and layout.pages == 1
     placements = [None if p is None else PlacementRecord(**asdict(p))
                   for p in layout.placements]
     placements[0] = placements[0].model_copy(update={"x": placements[0].x + shift})
     n = PARAMS.page_size
-    page = {name: np.ones((n, n, 4), np.float32) for name in LIGHT_IMAGES}
+    page = {name: np.full((n, n, 4), (texels or {}).get(name, 1.0), np.float32)
+            for name in LIGHT_IMAGES}
     files = {page_files(0)[name]: float_ktx2([page[name]], "rgba16f") for name in page}
-    cube = [np.full((6, s, s, 4), 0.5, np.float32) for s in (4, 2, 1)]
+    cube = [np.full((6, s, s, 4), radiance, np.float32) for s in (4, 2, 1)]
     files[probe_file(0)] = float_ktx2(cube, "rgba16f", faces=6)
     manifest = BakeManifest(
         scene_hash=scene_content_hash(scene), scene="small", environment=env,

@@ -21,7 +21,7 @@ pytestmark = pytest.mark.gpu
 
 SHADER = "tests/numerics_brdf.comp"
 OP_D, OP_V, OP_F3, OP_F1, OP_ALPHA, OP_MATERIAL, OP_ENERGY = 0, 1, 2, 3, 4, 5, 6
-OP_SATURATE, OP_G1_OVER_NOV = 10, 11
+OP_SATURATE, OP_G1_OVER_NOV, OP_DIFFUSE_FRESNEL = 10, 11, 12
 MIN_ROUGHNESS = 0.045
 ALPHAS = np.array([0.0, MIN_ROUGHNESS**2, 0.01, 0.05, 0.1, 0.25, 0.5, 0.75, 1.0], np.float32)
 # cosines from 0 to 1, dense at both ends, with the last floats below 1
@@ -89,6 +89,9 @@ def run(vk_ctx) -> dict[str, Case]:
 
     x = np.array([-np.inf, -1, -1e-30, -0.0, 0, 1e-30, 0.5, 1, 1.0000001, 2, np.inf], np.float32)
     b.add("saturate", OP_SATURATE, len(x), a=x)
+
+    k, nov = _grid(np.arange(len(f0s)), np.r_[COSINES, OUTSIDE])
+    b.add("diffuse_fresnel", OP_DIFFUSE_FRESNEL, len(k), a=np.c_[f0s[k], nov])
     return b.run(vk_ctx)
 
 
@@ -220,6 +223,34 @@ def test_energy_compensation(run):
     assert_close(got, ref.energy_compensation(f0, albedo), rtol=1e-5, what="energy_compensation")
     assert np.all(got >= 1.0)
     assert np.all(got <= 1.0 + f0 * (1e4 - 1) * (1 + 1e-5))
+
+
+def _mean_diffuse_fresnel(f0: np.ndarray, nov: float, n: int = 256) -> np.ndarray:
+    """The cosine-weighted hemispherical mean of eval_brdf's diffuse weight 1 - F(v.h),
+    by a midpoint quadrature in (theta, phi) over directions of light."""
+    theta = (np.arange(n) + 0.5) / n * np.pi / 2
+    phi = (np.arange(2 * n) + 0.5) / (2 * n) * 2 * np.pi
+    t, p = np.meshgrid(theta, phi, indexing="ij")
+    light = np.stack([np.sin(t) * np.cos(p), np.sin(t) * np.sin(p), np.cos(t)], -1)
+    view = np.array([np.sqrt(max(0.0, 1.0 - nov * nov)), 0.0, nov])
+    half = light + view
+    half /= np.linalg.norm(half, axis=-1, keepdims=True)
+    fc = (1.0 - np.clip((half * view).sum(-1), 0.0, 1.0)) ** 5
+    w = np.cos(t) * np.sin(t) * (np.pi / 2 / n) * (2 * np.pi / (2 * n)) / np.pi
+    mean_fc = float((fc * w).sum() / w.sum())
+    return (1.0 - f0) * (1.0 - mean_fc)
+
+
+def test_diffuse_fresnel_weight_is_the_mean_of_one_minus_f(run):
+    """Image-based and baked diffuse light are weighted as the path tracer weights its
+    diffuse lobe per sample: within 1e-3 of the quadrature, for every f0 and N.V (out
+    of [0, 1] saturated)."""
+    case = run["diffuse_fresnel"]
+    f0, nov = case.arg("a", 3), case.arg("a", 4)[:, 3]
+    got = case.result("x", 3)
+    want = np.array([_mean_diffuse_fresnel(f.astype(np.float64), float(np.clip(c, 0, 1)))
+                     for f, c in zip(f0, nov, strict=True)])
+    assert_close(got, want, atol=1e-3, rtol=0.0, what="diffuse_fresnel_weight")
 
 
 def test_saturate(run):
