@@ -43,6 +43,19 @@ def test_reload_bake_switches_to_a_bake_and_back(vk_ctx, tmp_path):
         assert np.isfinite(r.render_hdr(1)).all()
 
 
+def test_switching_to_a_pipeline_that_reads_a_bake_finds_it(vk_ctx, tmp_path):
+    """The viewer starts on the path tracer (no bake read) and switches to the raster
+    path: the scene's bake is found then."""
+    scene = small_scene()
+    folder = write_fake_bake(tmp_path / "bake", scene)
+    plain = Path(__file__).resolve().parents[2] / "pipelines" / "examples" / "triangle.yaml"
+    with Renderer(scene, plain, size=(64, 48), env="sky", env_size=32, ctx=vk_ctx,
+                  bake=folder) as r:
+        assert r.baked is None
+        r.set_pipeline(RASTER)
+        assert r.baked is not None and forward_of(r) == ["forward_baked"]
+
+
 def test_a_background_bake_writes_the_bake_and_can_be_cancelled(tmp_path):
     """The process inherits the test's cache folder and runs lavapipe on its own."""
     bake = BackgroundBake(None, "sky", tmp_path / "bake", TINY)
