@@ -89,12 +89,9 @@ def _hdr_resolution(path: Path) -> tuple[int, int]:
     return (second, first) if m.group(2) == b"Y" else (first, second)
 
 
-def load_hdr(path: str | Path) -> np.ndarray:
-    """A Radiance .hdr (RGBE) image as float32 (H, W, 3) linear RGB radiance, row 0 at
-    the top (for an equirect: +Y). Raises HDRLoadError (a ValueError) naming the file
-    when it is missing, not RGBE, truncated or corrupt."""
-    import cv2  # deferred: OpenCV takes ~90 ms to import and only loading needs it
-
+def _hdr_file(path: str | Path) -> Path:
+    """``path`` where it names a regular file; HDRLoadError saying what it is otherwise
+    (reading a device or a pipe would never end)."""
     path = Path(path)
     if str(path) in ("", "."):
         raise HDRLoadError("no HDR file named (an empty path)")
@@ -104,6 +101,16 @@ def load_hdr(path: str | Path) -> np.ndarray:
         raise HDRLoadError(f"{path}: no such HDR file")
     if not path.is_file():
         raise HDRLoadError(f"{path}: not a regular file (a device, a pipe?), not an HDR file")
+    return path
+
+
+def load_hdr(path: str | Path) -> np.ndarray:
+    """A Radiance .hdr (RGBE) image as float32 (H, W, 3) linear RGB radiance, row 0 at
+    the top (for an equirect: +Y). Raises HDRLoadError (a ValueError) naming the file
+    when it is missing, not RGBE, truncated or corrupt."""
+    import cv2  # deferred: OpenCV takes ~90 ms to import and only loading needs it
+
+    path = _hdr_file(path)
     with path.open("rb") as f:
         head = f.read(16)
     # OpenCV would happily decode a PNG or JPEG here; only RGBE data is radiance.
@@ -409,8 +416,9 @@ def environment_identity(env: str | Path | np.ndarray | None) -> str:
         return "array:" + hashlib.sha256(repr(a.shape).encode() + a.tobytes()).hexdigest()
     if str(env) == "sky":
         return "sky"
+    path = _hdr_file(env)
     try:
-        data = Path(env).read_bytes()
+        data = path.read_bytes()
     except OSError as exc:
         raise HDRLoadError(f"{env}: cannot read the environment ({exc})") from None
     return "hdr:" + hashlib.sha256(data).hexdigest()

@@ -67,8 +67,12 @@ def test_environment_identity(tmp_path):
     assert environment_identity(hdr).startswith("hdr:")
     a = np.zeros((4, 8, 3), np.float32)
     assert environment_identity(a) != environment_identity(a + 1.0)
-    with pytest.raises(ValueError, match="cannot read"):
+    with pytest.raises(ValueError, match="no such HDR file"):
         environment_identity(tmp_path / "absent.hdr")
+    device = tmp_path / "zero.hdr"
+    device.symlink_to("/dev/zero")
+    with pytest.raises(ValueError, match="not a regular file"):  # never read: no end
+        environment_identity(device)
 
 
 def test_the_draw_table_has_a_row_per_draw():
