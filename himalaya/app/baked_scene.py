@@ -77,8 +77,13 @@ def find_bake(scene: SceneData, environment: str, folder: str | Path | None = No
                     "lays out for the scene (another version of xatlas or of the layout); "
                     "bake again", where)
         return None
+    from himalaya.scene.probes.irradiance import irradiance_sh9
+
     probes = tuple(ReflectionProbe(tuple(p.position), (tuple(p.box_min), tuple(p.box_max)),
-                                   p.origin, tuple(p.open_faces)) for p in manifest.probes)
+                                   p.origin, tuple(p.open_faces),
+                                   tuple(float(c) for c in irradiance_sh9(mips[0][..., :3])
+                                         .ravel()))
+                   for p, mips in zip(manifest.probes, bake.probes, strict=True))
     return BakedScene(replace(prepared, probes=probes), bake)
 
 

@@ -381,10 +381,18 @@ class Renderer:
 
         stored = PersistentStore.of(self.ctx).stored()
         plan = self._cache.get(doc, replace(self._options, stored=stored))
-        if self.pt_scene is None and any(p.kind == "ray_tracing" for p in plan.passes):
+        if any(p.kind == "ray_tracing" for p in plan.passes):
             from himalaya.scene.gpu.pt_scene import PtScene
 
-            self.pt_scene = PtScene(self.ctx, self.gpu_scene, self._equirect)
+            # a pipeline that places lightmap texels bakes: what moves is not in its rays
+            baking = lightmap_uv_params(pipeline, self._wanted) is not None
+            if self.pt_scene is not None and self.pt_scene.static_only != baking:
+                self.ctx.wait_idle()
+                self.pt_scene.destroy()
+                self.pt_scene = None
+            if self.pt_scene is None:
+                self.pt_scene = PtScene(self.ctx, self.gpu_scene, self._equirect,
+                                        static_only=baking)
         return Executor(self.ctx, doc, self._options, scene=self.gpu_scene, camera=camera,
                         cache=self._cache)
 

@@ -3,7 +3,8 @@
 Geometry (every attribute and index of every mesh), materials with their textures'
 content and samplers, instances and their transforms, and lights. Names, cameras and the
 file path do not count: renaming a node or moving the camera keeps a bake valid; moving
-an object or changing a colour does not. The lightmap layout is not part of the scene's
+an object or changing a colour does not, unless the object is marked dynamic (the bake
+leaves it out: only that it is there counts). The lightmap layout is not part of the scene's
 content; it follows from the scene and the bake's settings.
 """
 
@@ -52,6 +53,9 @@ def scene_content_hash(scene: SceneData) -> str:
                 _array(h, a)
             h.update(f"material {p.material} uv1 {p.uv1_from_file}".encode())
     for inst in scene.instances:
+        if inst.dynamic:  # not baked: where it is does not change the bake
+            h.update(f"dynamic {inst.mesh}".encode())
+            continue
         h.update(f"instance {inst.mesh}".encode())
         _array(h, np.asarray(inst.transform, np.float64))
     described = {

@@ -120,6 +120,10 @@ class Instance:
     mesh: int
     transform: np.ndarray  # (4, 4) float64, object to world (column vectors: p' = M @ p)
     name: str = ""
+    # moves at run time (glTF node extras "dynamic": true): a bake leaves it out (no
+    # lightmap texels, no shadow or bounce in the bake) and the raster path lights it
+    # with the probes' irradiance
+    dynamic: bool = False
 
     @property
     def flip_winding(self) -> bool:

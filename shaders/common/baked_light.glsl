@@ -1,6 +1,7 @@
 // The bake's light in the raster path (pass forward_baked): in place of the sky's
 // image-based light, the lightmap's irradiance for the diffuse lobe, turned to the
-// normal-mapped normal by the texel's L1 harmonics, and for the specular lobe the
+// normal-mapped normal by the texel's L1 harmonics (without lightmap texels, an object
+// marked dynamic, the probes' band-2 irradiance), and for the specular lobe the
 // reflection probes, box-projected and blended by how deep the point is inside each
 // probe's box, with the sky's prefiltered map behind them darkened where the lightmap
 // says the sky is hidden (specular occlusion). Slots from binding 3 on (after the lit
@@ -92,25 +93,27 @@ float specular_occlusion(float NoV, float visibility, float alpha) {
 // closed faces; one leaving through an open face (the probe's rays escaped there) sees
 // nothing local, and takes the sky's reflection instead (a convex object in the open
 // does not see itself in a probe beside it).
-vec4 probe_reflection(vec3 P, vec3 R, float lod) {
-    vec3 sum = vec3(0.0);
-    float coverage = 0.0;
 #ifdef PROBES
-    // the two probes that weigh most (a third adds little and costs a cube lookup per
-    // sample: where every box covers an open scene, all of them would be read)
-    uint best[2] = uint[2](0xFFFFFFFFu, 0xFFFFFFFFu);
-    float weight[2] = float[2](0.0, 0.0);
+const uint NO_PROBE = 0xFFFFFFFFu;
+
+// The two covering probes nearest P (NO_PROBE where fewer cover it), their weights, and
+// how fully the probes cover P (1 inside a box, fading to 0 over probe_blend beyond).
+float select_probes(vec3 P, out uint best[2], out float weight[2]) {
+    best[0] = best[1] = NO_PROBE;
+    weight[0] = weight[1] = 0.0;
+    float coverage = 0.0;
     float blend = max(u_params.probe_blend, 1e-4);
     for (uint i = 0u; i < pc_baked.probe_count; ++i) {
-        ReflectionProbe p = pc_baked.probes.probes[i];
-        vec3 lo = p.box_min.xyz, hi = p.box_max.xyz;
+        // the fields it needs, not the whole record (its harmonics are 144 bytes)
+        vec3 lo = pc_baked.probes.probes[i].box_min.xyz;
+        vec3 hi = pc_baked.probes.probes[i].box_max.xyz;
         if (any(greaterThan(lo, hi))) continue;  // no box (never measured)
         float outside = length(max(max(lo - P, P - hi), vec3(0.0)));
         float c = saturate(1.0 - outside / blend);
         if (c <= 0.0) continue;
         coverage = max(coverage, c);
         vec3 inside = min(P - lo, hi - P);
-        vec3 to_probe = P - p.position.xyz;
+        vec3 to_probe = P - pc_baked.probes.probes[i].position.xyz;
         float w = c * (blend + max(min(inside.x, min(inside.y, inside.z)), 0.0))
                 / (0.01 + dot(to_probe, to_probe));
         if (w > weight[0]) {
@@ -123,24 +126,70 @@ vec4 probe_reflection(vec3 P, vec3 R, float lod) {
             weight[1] = w;
         }
     }
+    return coverage;
+}
+
+// The irradiance of the band-2 harmonics c at unit normal n (ringing can take it below 0).
+vec3 sh9_irradiance(vec4 c[9], vec3 n) {
+    vec3 e = c[0].rgb * 0.28209479177
+           + (c[1].rgb * n.y + c[2].rgb * n.z + c[3].rgb * n.x) * 0.48860251190
+           + (c[4].rgb * (n.x * n.y) + c[5].rgb * (n.y * n.z) + c[7].rgb * (n.x * n.z))
+             * 1.09254843059
+           + c[6].rgb * (0.31539156525 * (3.0 * n.z * n.z - 1.0))
+           + c[8].rgb * (0.54627421530 * (n.x * n.x - n.y * n.y));
+    return max(e, vec3(0.0));
+}
+#endif
+
+// The probes' irradiance at P for normal N (rgb) and their coverage (a): what lights a
+// surface with no lightmap texels (an object marked dynamic).
+vec4 probe_irradiance(vec3 P, vec3 N) {
+    vec3 sum = vec3(0.0);
+    float coverage = 0.0;
+#ifdef PROBES
+    uint best[2];
+    float weight[2];
+    coverage = select_probes(P, best, weight);
+    float total = 0.0;
+    for (int k = 0; k < 2; ++k) {
+        if (best[k] == NO_PROBE) break;
+        sum += weight[k] * sanitize(sh9_irradiance(pc_baked.probes.probes[best[k]].irradiance,
+                                                   N));
+        total += weight[k];
+    }
+    if (total > 0.0) sum /= total;
+#endif
+    return vec4(sum, coverage);
+}
+
+vec4 probe_reflection(vec3 P, vec3 R, float lod) {
+    vec3 sum = vec3(0.0);
+    float coverage = 0.0;
+#ifdef PROBES
+    // the two probes that weigh most (a third adds little and costs a cube lookup per
+    // sample: where every box covers an open scene, all of them would be read)
+    uint best[2];
+    float weight[2];
+    coverage = select_probes(P, best, weight);
     // a direction with no zero component: the box's slabs then give finite distances
     vec3 Rs = mix(R, sign(R) * 1e-6, lessThan(abs(R), vec3(1e-6)));
     Rs = mix(Rs, vec3(1e-6), equal(Rs, vec3(0.0)));
     float closed = 0.0;  // the weight of the probes whose faces the ray leaves through
     for (int k = 0; k < 2; ++k) {
-        if (best[k] == 0xFFFFFFFFu) break;
-        ReflectionProbe p = pc_baked.probes.probes[best[k]];
-        vec3 lo = p.box_min.xyz, hi = p.box_max.xyz;
+        if (best[k] == NO_PROBE) break;
+        vec3 lo = pc_baked.probes.probes[best[k]].box_min.xyz;
+        vec3 hi = pc_baked.probes.probes[best[k]].box_max.xyz;
+        vec4 position = pc_baked.probes.probes[best[k]].position;
         // the distance to where the ray leaves the box, through a closed face
         vec3 t_far = max((hi - P) / Rs, (lo - P) / Rs);
-        uint open = uint(p.position.w);
+        uint open = uint(position.w);
         for (int a = 0; a < 3; ++a) {
             uint face = uint(2 * a) + (Rs[a] > 0.0 ? 0u : 1u);
             if (((open >> face) & 1u) != 0u) t_far[a] = 1e30;
         }
         float t = max(min(t_far.x, min(t_far.y, t_far.z)), 0.0);
         if (t >= 1e29) continue;  // out through an open face: the sky's
-        vec3 projected = safe_normalize(P + t * R - p.position.xyz, R);
+        vec3 projected = safe_normalize(P + t * R - position.xyz, R);
         vec3 dir = safe_normalize(mix(R, projected, u_params.parallax), R);
         sum += weight[k] * sanitize(PROBE_SAMPLE(dir, best[k], lod).rgb);
         closed += weight[k];
@@ -167,9 +216,14 @@ vec3 baked_light(Surface s, vec3 P, vec3 V, vec2 dfg, vec3 compensation, uint dr
         texture(bindless_cubemaps[nonuniformEXT(g_frame.irradiance_cubemap)], N).rgb
         : vec3(0.0);
     DrawLightmap row = pc_baked.draw_lightmaps.rows[draw];
-    vec3 E = open;
+    vec3 E;
     float sky_occlusion = 1.0;
-    if (row.lightmapped != 0u) {
+    if (row.lightmapped == 0u) {
+        // no lightmap texels (an object marked dynamic): the probes' irradiance, the
+        // sky's where they do not reach
+        vec4 probed = probe_irradiance(P, N);
+        E = probed.rgb * probed.a + (1.0 - probed.a) * open;
+    } else {
         E = lightmap_irradiance(row, uv1, vertex_normal, N);
         float unoccluded = luminance(open);
         float visibility = unoccluded > 0.0 ? saturate(luminance(E) / unoccluded) : 1.0;

@@ -10,6 +10,7 @@ struct ReflectionProbe {
     vec4 position;  // xyz metres; w: bit i set where face i's rays escape (no parallax)
     vec4 box_min;   // xyz: the parallax box (zero until the bake measures it)
     vec4 box_max;
+    vec4 irradiance[9];  // rgb: coefficient k of E(n) = sum_k c_k Y_k(n), bands 0-2
 };
 
 layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer ReflectionProbes {

@@ -14,4 +14,7 @@ void main() {
         o.v[4 + i] = p.box_min[i];
         o.v[8 + i] = p.box_max[i];
     }
+    for (int k = 0; k < 9; ++k) {
+        for (int i = 0; i < 4; ++i) o.v[12 + 4 * k + i] = p.irradiance[k][i];
+    }
 }

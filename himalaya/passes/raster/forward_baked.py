@@ -7,7 +7,8 @@ the environment's and emitters' light and the bounces of the sun and punctual li
 which stay real time). Specular: the reflection probes, box-projected for parallax and
 blended where their boxes meet, the sky's prefiltered map
 behind them, darkened by a specular occlusion from the lightmap's irradiance against the
-sky's unoccluded one. Draws without lightmap texels take the sky's irradiance. Both lobes
+sky's unoccluded one. Draws without lightmap texels (objects marked dynamic) take the
+probes' irradiance (their harmonics), the sky's where no probe covers them. Both lobes
 are weighted as the path tracer's BRDF weights them (diffuse by the mean of its 1 - F,
 specular by the split sum's DFG terms), so that with a converged bake the two agree.
 

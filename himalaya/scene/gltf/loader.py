@@ -46,7 +46,8 @@ def _load(path: Path) -> SceneData:
 
     walk = walk_scene(gltf, reader)
     meshes, mesh_map = _meshes(doc, reader, [i.mesh for i in walk.instances], materials)
-    instances = [Instance(mesh=mesh_map[i.mesh], transform=i.transform, name=i.name)
+    instances = [Instance(mesh=mesh_map[i.mesh], transform=i.transform, name=i.name,
+                          dynamic=i.dynamic)
                  for i in walk.instances if i.mesh in mesh_map]
     return SceneData(
         meshes=meshes, materials=materials, textures=textures, images=images,

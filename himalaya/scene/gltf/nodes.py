@@ -22,6 +22,7 @@ class NodeInstance:
     mesh: int  # glTF mesh index
     transform: np.ndarray
     name: str
+    dynamic: bool = False  # its node or an ancestor's extras say "dynamic": true
 
 
 @dataclass
@@ -52,10 +53,10 @@ def walk_scene(gltf: pygltflib.GLTF2, reader: AccessorReader) -> SceneWalk:
     roots, name, owner = root_nodes(gltf)
     walk = SceneWalk(name=name)
     lights = light_definitions(gltf)
-    stack = [(lookup_node(gltf, i, owner, "nodes"), np.eye(4)) for i in reversed(roots)]
+    stack = [(lookup_node(gltf, i, owner, "nodes"), np.eye(4), False) for i in reversed(roots)]
     seen: set[int] = set()
     while stack:
-        index, parent = stack.pop()
+        index, parent, moving = stack.pop()
         node = gltf.nodes[index]
         what = label("node", index, node.name)
         if index in seen:
@@ -64,10 +65,21 @@ def walk_scene(gltf: pygltflib.GLTF2, reader: AccessorReader) -> SceneWalk:
         seen.add(index)
         with element(what):
             world = parent @ local_matrix(node, what)
-            _attach(gltf, reader, node, what, world, lights, walk)
+            moving = moving or _dynamic(node, what)
+            _attach(gltf, reader, node, what, world, lights, walk, moving)
             children = [lookup_node(gltf, c, what, "children") for c in node.children or []]
-        stack.extend((c, world) for c in reversed(children))
+        stack.extend((c, world, moving) for c in reversed(children))
     return walk
+
+
+def _dynamic(node: pygltflib.Node, what: str) -> bool:
+    """The node's extras mark it (and its subtree) as moving at run time: "dynamic": true
+    (a Blender custom property exports as 1)."""
+    extras = node.extras if isinstance(node.extras, dict) else {}
+    value = extras.get("dynamic", False)
+    if isinstance(value, bool) or (isinstance(value, int) and value in (0, 1)):
+        return bool(value)
+    raise SceneError(f"{what}: extras.dynamic is {value!r}; it is true or false")
 
 
 def lookup_node(gltf: pygltflib.GLTF2, index: object, owner: str, field: str) -> int:
@@ -76,15 +88,16 @@ def lookup_node(gltf: pygltflib.GLTF2, index: object, owner: str, field: str) ->
 
 
 def _attach(gltf: pygltflib.GLTF2, reader: AccessorReader, node: pygltflib.Node, what: str,
-            world: np.ndarray, lights: list[dict], walk: SceneWalk) -> None:
+            world: np.ndarray, lights: list[dict], walk: SceneWalk, dynamic: bool) -> None:
     if node.mesh is not None:
         lookup(gltf.meshes, node.mesh, "mesh", what, "mesh")
         local = instance_matrices(node, reader, what)
         if local is None:
-            walk.instances.append(NodeInstance(node.mesh, world, node.name or ""))
+            walk.instances.append(NodeInstance(node.mesh, world, node.name or "", dynamic))
         else:
             for k, m in enumerate(world @ local):
-                walk.instances.append(NodeInstance(node.mesh, m, f"{node.name or ''}[{k}]"))
+                walk.instances.append(NodeInstance(node.mesh, m, f"{node.name or ''}[{k}]",
+                                                   dynamic))
     if node.camera is not None:
         walk.cameras.append(read_camera(gltf, node.camera, what, world))
     light = node_light(node)

@@ -129,7 +129,9 @@ class SceneAccel:
     tlas_instances: np.ndarray  # TLAS instance (gl_InstanceID) -> scene instance index
 
     @classmethod
-    def build(cls, ctx: Context, gpu_scene: SceneGeometry, *, compact: bool = True) -> SceneAccel:
+    def build(cls, ctx: Context, gpu_scene: SceneGeometry, *, compact: bool = True,
+              static_only: bool = False) -> SceneAccel:
+        """``static_only``: without the instances marked dynamic (a bake's view)."""
         arrays, scene = gpu_scene.arrays, gpu_scene.scene
         vertex_address = _check_usage(ctx, gpu_scene.vertex_buffer, "vertex")
         index_address = _check_usage(ctx, gpu_scene.index_buffer, "index")
@@ -159,7 +161,7 @@ class SceneAccel:
         blases = dict(zip(keys, built, strict=True))
         try:
             return cls._build_top(ctx, builder, blases, groups, scene,
-                                  vertex_address, index_address)
+                                  vertex_address, index_address, static_only)
         except BaseException:
             for blas in blases.values():
                 blas.destroy()
@@ -169,14 +171,14 @@ class SceneAccel:
     def _build_top(
         cls, ctx: Context, builder: AccelBuilder, blases: dict[BlasKey, AccelerationStructure],
         groups: dict[BlasKey, list[_Primitive]], scene: SceneData,
-        vertex_address: int, index_address: int,
+        vertex_address: int, index_address: int, static_only: bool = False,
     ) -> SceneAccel:
         kept, transforms, addresses, customs, flags, rows = [], [], [], [], [], []
         first = 0
         for i, inst in enumerate(scene.instances):
             keys = [k for k in ((inst.mesh, False), (inst.mesh, True)) if k in groups]
             transform = np.asarray(inst.transform, np.float64)
-            if not keys:
+            if not keys or (static_only and inst.dynamic):
                 continue
             if not np.isfinite(transform).all():
                 log.warning("instance %d (%s) has a non-finite transform: not ray traced",

@@ -81,7 +81,9 @@ REFLECTION_PROBE = _dtype([
     ("position", ("<f4", 4), 0),
     ("box_min", ("<f4", 4), 16),  # xyz; w unused
     ("box_max", ("<f4", 4), 32),  # xyz; w unused
-], 48)
+    # rgb: coefficient k of the irradiance E(n) = sum_k c_k Y_k(n) (zero until baked)
+    ("irradiance", ("<f4", (9, 4)), 48),
+], 192)
 
 LIGHT_TYPES = {"directional": 0, "point": 1, "spot": 2}
 LIGHT = _dtype([

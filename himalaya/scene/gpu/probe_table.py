@@ -14,6 +14,8 @@ def probe_table(probes: tuple[ReflectionProbe, ...]) -> np.ndarray:
     for row, probe in zip(table, probes, strict=True):
         row["position"][:3] = probe.position
         row["position"][3] = sum(1 << i for i, o in enumerate(probe.open_faces) if o)
+        if probe.irradiance:
+            row["irradiance"][:, :3] = np.asarray(probe.irradiance).reshape(9, 3)
         if probe.box is not None:
             row["box_min"][:3] = probe.box[0]
             row["box_max"][:3] = probe.box[1]

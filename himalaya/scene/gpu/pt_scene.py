@@ -4,6 +4,8 @@ the emissive-triangle table (8). Built once per scene and environment."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from himalaya.rhi import vk
@@ -19,12 +21,20 @@ STORAGE = vk.VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | vk.VK_BUFFER_USAGE_TRANSFER_DS
 
 
 class PtScene:
-    def __init__(self, ctx: Context, gpu_scene: object, equirect: np.ndarray | None) -> None:
+    def __init__(self, ctx: Context, gpu_scene: object, equirect: np.ndarray | None,
+                 static_only: bool = False) -> None:
+        """``static_only``: rays see no instance marked dynamic, nor its emission (a
+        bake's scene: what moves leaves no shadow or light in it)."""
         self.ctx = ctx
-        self.accel = SceneAccel.build(ctx, gpu_scene)  # type: ignore[arg-type]
+        self.static_only = static_only
+        self.accel = SceneAccel.build(ctx, gpu_scene,  # type: ignore[arg-type]
+                                      static_only=static_only)
         self._buffers: list[BufferHandle] = []
         self.environment = EnvironmentSampling(ctx, equirect)
-        emit = emitter_table(gpu_scene.scene)  # type: ignore[attr-defined]
+        scene = gpu_scene.scene  # type: ignore[attr-defined]
+        if static_only:
+            scene = replace(scene, instances=[i for i in scene.instances if not i.dynamic])
+        emit = emitter_table(scene)
         self.emitter_count = emit.count
         # data[] starts after the four header words: the CDF, then the triangles
         header = np.array([emit.count, 0, 0, emit.count + 1], np.uint32)

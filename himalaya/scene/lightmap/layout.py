@@ -47,6 +47,8 @@ def prepare_lightmap_uvs(
     limit = params.page_size - 2 * params.padding
     largest_area: dict[int, float] = {}  # per mesh: the world area of its largest instance
     for inst in scene.instances:
+        if inst.dynamic:  # lit by the probes, never baked
+            continue
         area = _world_area(scene.meshes[inst.mesh], inst.transform)
         largest_area[inst.mesh] = max(area, largest_area.get(inst.mesh, 0.0))
     meshes = list(scene.meshes)
@@ -156,7 +158,7 @@ def _pack(scene: SceneData, sizes: dict[int, tuple[int, int]],
     packer.add_bin(params.page_size, params.page_size, count=float("inf"))
     wanted = 0
     for index, inst in enumerate(scene.instances):
-        if inst.mesh in sizes:
+        if inst.mesh in sizes and not inst.dynamic:
             w, h = sizes[inst.mesh]
             packer.add_rect(w + 2 * gutter, h + 2 * gutter, index)
             wanted += 1

@@ -17,3 +17,6 @@ class ReflectionProbe:
     # per box face (+X, -X, +Y, -Y, +Z, -Z): the probe's rays through it mostly escape
     # the scene (the sky), so a lookup projects no parallax there: what it sees is far
     open_faces: tuple[bool, ...] = (False,) * 6
+    # the irradiance its capture gives, nine coefficients of rgb (27 floats:
+    # himalaya.scene.probes.irradiance); empty until the probe is baked
+    irradiance: tuple[float, ...] = ()
