@@ -27,7 +27,7 @@ from himalaya.scene.lightmap.params import LightmapUVParams
 from himalaya.scene.procedural import box, plane
 from himalaya.scene.scene_data import Instance, Material, Mesh, SceneData
 
-PARAMS = LightmapUVParams(texel_density=4.0, padding=2, page_size=64)
+PARAMS = LightmapUVParams(texel_density=4.0, padding=2, page_size=256)
 OPEN_TOP = (False, False, True, False, False, False)
 
 
@@ -47,14 +47,16 @@ def write_fake_bake(folder: Path, scene: SceneData, env: str = "sky",
     `himalaya bake` lays it out; ``shift`` moves the first placement (another layout);
     ``texels``: another value for every texel of the images named."""
     layout = prepare_lightmap_uvs(scene, PARAMS).scene.lightmap
-    assert layout is not None and layout.pages == 1
+    assert layout is not None
     placements = [None if p is None else PlacementRecord(**asdict(p))
                   for p in layout.placements]
-    placements[0] = placements[0].model_copy(update={"x": placements[0].x + shift})
+    if shift:
+        placements[0] = placements[0].model_copy(update={"x": placements[0].x + shift})
     n = PARAMS.page_size
     page = {name: np.full((n, n, 4), (texels or {}).get(name, 1.0), np.float32)
             for name in LIGHT_IMAGES}
-    files = {page_files(0)[name]: float_ktx2([page[name]], "rgba16f") for name in page}
+    files = {page_files(i)[name]: float_ktx2([page[name]], "rgba16f")
+             for i in range(layout.pages) for name in page}
     cube = [np.full((6, s, s, 4), radiance, np.float32) for s in (4, 2, 1)]
     files[probe_file(0)] = float_ktx2(cube, "rgba16f", faces=6)
     manifest = BakeManifest(
@@ -63,9 +65,9 @@ def write_fake_bake(folder: Path, scene: SceneData, env: str = "sky",
                               padding=PARAMS.padding, page_size=n, max_bounces=1, clamp=0.0,
                               dilate_radius=1, denoised=False),
         samples=1, seconds=0.1, device="test",
-        pages=[PageRecord(index=0, files=page_files(0),
+        pages=[PageRecord(index=i, files=page_files(i),
                           formats=dict.fromkeys(LIGHT_IMAGES, "rgba16f"),
-                          covered_texels=1, valid_texels=1)],
+                          covered_texels=1, valid_texels=1) for i in range(layout.pages)],
         placements=placements,
         probes=[ProbeRecord(index=0, file=probe_file(0), format="rgba16f",
                             position=(0.0, 1.0, 0.0), box_min=(-2.0, 0.0, -2.0),

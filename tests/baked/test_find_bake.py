@@ -26,7 +26,8 @@ def test_the_bake_of_the_scene_gives_its_layout_and_probes(tmp_path):
     (probe,) = found.scene.probes
     assert probe.box == ((-2.0, 0.0, -2.0), (2.0, 3.0, 2.0)) and probe.open_faces == OPEN_TOP
     assert found.settings() == {"probe_mips": 3}
-    assert found.bake.pages[0]["irradiance"].shape == (64, 64, 4)
+    n = PARAMS.page_size
+    assert found.bake.pages[0]["irradiance"].shape == (n, n, 4)
 
 
 @pytest.mark.parametrize("case, phrase", [
