@@ -90,9 +90,10 @@ float specular_occlusion(float NoV, float visibility, float alpha) {
 // it, so that neighbouring boxes blend across their shared faces. Of the probes covering
 // P, the two nearest it (the least parallax error; among boxes of different depth around
 // P, the one P lies deeper in) are blended. A reflected ray is projected onto the box's
-// closed faces; one leaving through an open face (the probe's rays escaped there) sees
-// nothing local, and takes the sky's reflection instead (a convex object in the open
-// does not see itself in a probe beside it).
+// closed faces; one leaving through an open face (the probe's rays escaped there), or
+// leaving the box at once (from a surface on or beyond a face, pointing away: the far
+// side of an object the probe looks at), takes the sky's reflection instead (a convex
+// object in the open does not see itself in a probe beside it).
 #ifdef PROBES
 const uint NO_PROBE = 0xFFFFFFFFu;
 
@@ -187,9 +188,15 @@ vec4 probe_reflection(vec3 P, vec3 R, float lod) {
             uint face = uint(2 * a) + (Rs[a] > 0.0 ? 0u : 1u);
             if (((open >> face) & 1u) != 0u) t_far[a] = 1e30;
         }
-        float t = max(min(t_far.x, min(t_far.y, t_far.z)), 0.0);
+        float t = min(t_far.x, min(t_far.y, t_far.z));
         if (t >= 1e29) continue;  // out through an open face: the sky's
-        vec3 projected = safe_normalize(P + t * R - position.xyz, R);
+        // out at once (P on or beyond a face, the ray pointing away: the back of an
+        // object the probe looks at): the probe saw nothing of what the ray meets
+        if (t <= 1e-4) continue;
+        // from beyond the box (its fade), the cube is read along the ray: a projection
+        // from outside has no meaning
+        bool inside = all(greaterThanEqual(P, lo - 1e-4)) && all(lessThanEqual(P, hi + 1e-4));
+        vec3 projected = inside ? safe_normalize(P + t * R - position.xyz, R) : R;
         vec3 dir = safe_normalize(mix(R, projected, u_params.parallax), R);
         sum += weight[k] * sanitize(PROBE_SAMPLE(dir, best[k], lod).rgb);
         closed += weight[k];
