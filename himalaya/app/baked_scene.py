@@ -42,12 +42,14 @@ def pipeline_reads_bake(pipeline: str | Path) -> bool:
     return found is not None and BAKE_FEATURE in found[1]
 
 
-def find_bake(scene: SceneData, environment: str, folder: str | Path | None = None
+def find_bake(scene: SceneData, env: Any, folder: str | Path | None = None
               ) -> BakedScene | None:
     """The scene's bake (in ``folder``, or the cache's folder for its content hash) laid
     onto the scene, or None, with a warning where one exists that cannot be used.
-    ``environment``: himalaya.scene.environment.environment_identity of the render's."""
+    ``env``: the render's environment, as Renderer takes it (its identity, which hashes
+    an .hdr file's bytes, is taken only once a bake is there to compare it with)."""
     from himalaya.scene.content_hash import scene_content_hash
+    from himalaya.scene.environment import environment_identity
     from himalaya.scene.lightmap.layout import prepare_lightmap_uvs
     from himalaya.scene.lightmap.params import LightmapUVParams
     from himalaya.scene.probes.probe import ReflectionProbe
@@ -60,6 +62,7 @@ def find_bake(scene: SceneData, environment: str, folder: str | Path | None = No
             log.warning("no bake in %s (no manifest.json): rendering without one", where)
         return None
     manifest = bake.manifest
+    environment = environment_identity(env)
     if manifest.environment != environment:
         log.warning("bake in %s ignored: it was baked under environment %s, this render "
                     "uses %s; bake again with the same --env", where,

@@ -478,13 +478,12 @@ def _find_bake(scene: SceneData, pipeline: str | Path, env: Any, bake: str | Pat
 
     if not pipeline_reads_bake(pipeline):
         return None
-    from himalaya.scene.environment import environment_identity
+    from himalaya.scene.environment import HDRLoadError
 
     try:
-        identity = environment_identity(env)
-    except ValueError as exc:
+        return find_bake(scene, env, None if str(bake) == "auto" else bake)
+    except HDRLoadError as exc:  # an environment file that cannot be read
         raise UsageError(str(exc)) from None
-    return find_bake(scene, identity, None if str(bake) == "auto" else bake)
 
 
 def _required_features(pipeline: str | Path) -> tuple[Any, frozenset[str]] | None:
