@@ -21,6 +21,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+# per-pixel LDR FLIP of two 8-bit frames, computed on whole frames so the crop's edge
+# sees its neighbours: the one the comparisons with the path tracer use
+from himalaya.app.reference_flip import flip_map
+
 # columns at each side of a row taken as that row's background
 BORDER_COLUMNS = 3
 # 8-bit levels by which a pixel must differ from its row's background to be content: over
@@ -66,13 +70,6 @@ class GoldenScore:
         )
 
 
-def _rgb(image: np.ndarray) -> np.ndarray:
-    """(H, W, 3) float32 in [0, 1] of an 8-bit RGB or RGBA image."""
-    if image.dtype != np.uint8 or image.ndim != 3 or image.shape[2] < 3:
-        raise ValueError(f"expected an 8-bit (H, W, 3|4) image, got {image.dtype} {image.shape}")
-    return image[..., :3].astype(np.float32) / np.float32(255.0)
-
-
 def content_mask(reference: np.ndarray) -> np.ndarray:
     """(H, W) bool: pixels of the reference that differ from their row's background."""
     rgb = reference[..., :3].astype(np.int32)
@@ -95,17 +92,6 @@ def content_crop(reference: np.ndarray) -> Crop:
         left=max(0, int(cols.min()) - CROP_MARGIN),
         right=min(w, int(cols.max()) + 1 + CROP_MARGIN),
     )
-
-
-def flip_map(reference: np.ndarray, test: np.ndarray) -> np.ndarray:
-    """(H, W) per-pixel LDR FLIP of two 8-bit sRGB frames, at FLIP's default 67 pixels
-    per degree. Computed on whole frames so the crop's edge sees its neighbours."""
-    import flip_evaluator
-
-    if reference.shape[:2] != test.shape[:2]:
-        raise ValueError(f"reference {reference.shape} and test {test.shape} differ in size")
-    error, _, _ = flip_evaluator.evaluate(_rgb(reference), _rgb(test), "LDR", applyMagma=False)
-    return np.asarray(error, dtype=np.float64).reshape(reference.shape[:2])
 
 
 def golden_score(reference: np.ndarray, test: np.ndarray) -> GoldenScore:

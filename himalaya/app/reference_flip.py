@@ -37,15 +37,21 @@ class FlipScore:
 
 
 def flip_map(reference: np.ndarray, test: np.ndarray) -> np.ndarray:
-    """(H, W) per-pixel LDR FLIP of two 8-bit sRGB frames (H, W, 3|4)."""
+    """(H, W) per-pixel LDR FLIP of two 8-bit sRGB frames (H, W, 3|4), at FLIP's default
+    67 pixels per degree."""
     import flip_evaluator
 
     if reference.shape[:2] != test.shape[:2]:
         raise ValueError(f"reference {reference.shape} and test {test.shape} differ in size")
-    rgb = [np.ascontiguousarray(a[..., :3], np.float32) / np.float32(255.0)
-           for a in (reference, test)]
-    error, _, _ = flip_evaluator.evaluate(rgb[0], rgb[1], "LDR", applyMagma=False)
+    error, _, _ = flip_evaluator.evaluate(_rgb(reference), _rgb(test), "LDR", applyMagma=False)
     return np.asarray(error, np.float64).reshape(reference.shape[:2])
+
+
+def _rgb(image: np.ndarray) -> np.ndarray:
+    """(H, W, 3) float32 in [0, 1] of an 8-bit RGB or RGBA image."""
+    if image.dtype != np.uint8 or image.ndim != 3 or image.shape[2] < 3:
+        raise ValueError(f"expected an 8-bit (H, W, 3|4) image, got {image.dtype} {image.shape}")
+    return np.ascontiguousarray(image[..., :3], np.float32) / np.float32(255.0)
 
 
 def flip_score(reference: np.ndarray, test: np.ndarray) -> FlipScore:
