@@ -222,13 +222,11 @@ class Renderer:
         old.destroy()
         self.pipeline_file = Path(pipeline)
         self._write_static_frame_data()
-        if self.baked is None and str(self.bake_source) != "none":
-            from himalaya.app.baked_scene import pipeline_reads_bake
-
+        if self.baked is None:
             # a pipeline that reads a bake, after one that did not (the viewer's switch
-            # from the path tracer): the scene's bake, where it has one
-            if pipeline_reads_bake(pipeline):
-                self.reload_bake(self.bake_source)
+            # from the path tracer): the scene's bake, where it has one (reload_bake asks
+            # whether the pipeline reads one and whether bake_source allows it)
+            self.reload_bake(self.bake_source)
 
     def recompose(self, drop: tuple[str, ...] = ()) -> None:
         """Compile the current pipeline again through ``compose`` (its result changed);
