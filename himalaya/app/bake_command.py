@@ -140,12 +140,12 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _check_denoiser() -> None:
-    try:
-        import pyoidn  # noqa: F401
-    except ImportError:
+    from himalaya.scene.denoise import available
+
+    if not available():
         raise UsageError("denoising needs the pyoidn package (Intel Open Image Denoise), "
                          "which is not installed: pip install pyoidn, or bake with "
-                         "--no-denoise") from None
+                         "--no-denoise")
 
 
 def _setup(args: argparse.Namespace) -> BakeSetup:

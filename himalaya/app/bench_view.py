@@ -6,7 +6,6 @@ a "denoise now" costs the render thread until the denoised image is on screen.""
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import json
 import shutil
 import statistics
@@ -14,6 +13,8 @@ import tempfile
 import time
 from pathlib import Path
 from typing import Any
+
+from himalaya.scene.denoise import available as denoise_available
 
 PIPELINES = Path(__file__).resolve().parents[2] / "pipelines"
 EDIT = ("exposure: 1.0, operator: aces", "exposure: {ev:.1f}, operator: aces")
@@ -70,7 +71,7 @@ def bench_view(viewer: Any, pipeline: Path, frames: int, edits: int) -> dict[str
         viewer.session.switch_pipeline(target)
         viewer.step()
         out[name] = (time.perf_counter() - t0) * 1e3
-        if name == "raster_to_pt_ms" and importlib.util.find_spec("pyoidn") is not None:
+        if name == "raster_to_pt_ms" and denoise_available():
             out.update(_denoise(viewer))
     return out
 

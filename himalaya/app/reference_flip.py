@@ -68,12 +68,13 @@ def reference_radiance(scene: Any, *, size: tuple[int, int], spp: int, env: Any,
     Path caches there; ``max_bounces`` None: the pipeline file's."""
     from himalaya.app.renderer import Renderer, load_scene
     from himalaya.scene.content_hash import scene_content_hash
+    from himalaya.scene.denoise import available as denoises
     from himalaya.scene.environment import environment_identity
 
     data = load_scene(scene)
     key = hashlib.sha256(json.dumps([
         CACHE_VERSION, scene_content_hash(data), environment_identity(env), list(size), spp,
-        camera, hashlib.sha256(REFERENCE_PIPELINE.read_bytes()).hexdigest(), _denoises(),
+        camera, hashlib.sha256(REFERENCE_PIPELINE.read_bytes()).hexdigest(), denoises(),
         max_bounces],
     ).encode()).hexdigest()
     folder = None if cache is False else (cache_root("reference") if cache is True
@@ -89,7 +90,7 @@ def reference_radiance(scene: Any, *, size: tuple[int, int], spp: int, env: Any,
     with Renderer(data, REFERENCE_PIPELINE, size=size, env=env, camera=camera, ctx=ctx,
                   overrides=overrides) as r:
         r.executor.run(Job(spp, name="reference"), progress=False)
-        radiance = (r.denoised(hdr=True) if _denoises()
+        radiance = (r.denoised(hdr=True) if denoises()
                     else r.executor.readback(r.hdr_resource()))[..., :3]
     radiance = np.ascontiguousarray(radiance, np.float32)
     if path is not None:
@@ -98,11 +99,3 @@ def reference_radiance(scene: Any, *, size: tuple[int, int], spp: int, env: Any,
         with contextlib.suppress(OSError):  # an unwritable cache costs time, not the result
             write_atomic(path, buf.getvalue())
     return radiance
-
-
-def _denoises() -> bool:
-    try:
-        import pyoidn  # noqa: F401
-    except ImportError:
-        return False
-    return True

@@ -101,6 +101,16 @@ def _sanitized(image: np.ndarray, lo: float, hi: float) -> np.ndarray:
     return out
 
 
+def available() -> bool:
+    """Whether OIDN (the pyoidn package) loads: asked before work that would end in a
+    denoise, so that a missing or broken install is said first."""
+    try:
+        _load_pyoidn()
+    except RuntimeError:
+        return False
+    return True
+
+
 def _load_pyoidn() -> Any:
     try:
         import pyoidn
