@@ -149,7 +149,8 @@ def _check_denoiser() -> None:
 
 
 def _setup(args: argparse.Namespace) -> BakeSetup:
-    from himalaya.app.renderer import lightmap_uv_params, load_scene, probe_capture_params
+    from himalaya.app.pipeline_needs import lightmap_uv_params, probe_capture_params
+    from himalaya.app.renderer import load_scene
     from himalaya.scene.bake_store import default_bake_dir
     from himalaya.scene.content_hash import scene_content_hash
     from himalaya.scene.lightmap.layout import prepare_lightmap_uvs
@@ -188,7 +189,7 @@ def _setup(args: argparse.Namespace) -> BakeSetup:
 def _with_probes(args: argparse.Namespace, prepared: Any) -> Any:
     """The prepared scene with its reflection probes: the grid's, as any entry point
     places them, or the file's (none where the pipeline captures no probes)."""
-    from himalaya.app.renderer import probe_placement_params, with_probes
+    from himalaya.app.pipeline_needs import probe_placement_params, with_probes
 
     if args.probes == "auto":
         return with_probes(prepared, args.pipeline, _cli_settings(args))

@@ -20,8 +20,6 @@ from himalaya.scene.bake_store import LoadedBake, default_bake_dir, load_bake
 from himalaya.scene.scene_data import SceneData
 
 log = logging.getLogger("himalaya.bake")
-# the feature a pass that reads a bake requires (forward_baked)
-BAKE_FEATURE = "lightmapped"
 
 
 @dataclass(frozen=True)
@@ -33,13 +31,6 @@ class BakedScene:
         """What the reading passes size themselves by."""
         probe = self.bake.manifest.probe_settings
         return {"probe_mips": probe.mips if probe is not None else 1}
-
-
-def pipeline_reads_bake(pipeline: str | Path) -> bool:
-    from himalaya.app.renderer import _required_features
-
-    found = _required_features(pipeline)
-    return found is not None and BAKE_FEATURE in found[1]
 
 
 def find_bake(scene: SceneData, env: Any, folder: str | Path | None = None
