@@ -1,8 +1,9 @@
 # The real-time path: GPU-culled indirect draws, depth+normal prepass with MSAA, cascaded
-# shadows of the sun, Forward+ light tiles, forward PBR lighting with IBL (or, where the
-# scene has a bake, `himalaya bake`, its lightmaps and reflection probes), resolves and
-# the skybox in compute, exposure and ACES tonemapping. Passes a scene does not call for
-# are culled with a reason.
+# shadows of the sun, Forward+ light tiles, a depth pyramid, ground-truth ambient
+# occlusion (GTAO, filtered in space and time) and contact shadows in compute, forward PBR
+# lighting with IBL (or, where the scene has a bake, `himalaya bake`, its lightmaps and
+# reflection probes), resolves and the skybox in compute, exposure and ACES tonemapping.
+# Passes a scene does not call for are culled with a reason.
 pipeline: raster
 description: Forward rendering of a glTF scene, lit physically and shadowed by the sun.
 settings:
@@ -11,6 +12,8 @@ settings:
 # the scene's bake, which the application puts into the persistent store when it finds
 # one (by the scene's content hash); without one the passes reading it are culled
 imports: [baked_irradiance, baked_sh_r, baked_sh_g, baked_sh_b, baked_probes]
+resources:
+  hiz: {mips: 5}  # the depth pyramid: GTAO's far samples read its coarser levels
 passes:
   cull:
     type: gpu_cull
@@ -38,6 +41,36 @@ passes:
     type: depth_resolve
     reads: {depth_ms: depth_ms, normal_ms: normal_ms}
     writes: {depth: depth, normal: normal}
+  hiz:
+    type: depth_pyramid
+    reads: {depth: depth}
+    writes: {dst: hiz@mip0}
+  hiz_mips:
+    type: depth_pyramid
+    repeat: {m: [1, 4]}
+    reads: {src: "hiz@mip{m - 1}"}
+    writes: {dst: "hiz@mip{m}"}
+  gtao:  # occludes ambient light only: without an environment or a bake there is none
+    type: gtao
+    when: environment or lightmapped
+    params: {resolution: full, radius: 0.5, slices: 2, steps: 4}
+    reads: {depth: hiz, normal: normal}
+    writes: {ao: ao_raw}
+  ao_filter:
+    type: ao_filter
+    reads: {ao: ao_raw, depth: hiz@mip0, normal: normal}
+    writes: {out: ao_filtered}
+  ao_temporal:
+    type: ao_temporal
+    params: {max_history: 16}
+    reads: {current: ao_filtered, history: ao.history, meta_history: ao_meta.history,
+            depth: hiz@mip0, normal: normal}
+    writes: {out: ao, meta: ao_meta}
+  contact_shadows:
+    type: contact_shadows
+    params: {ray_length: 0.25, steps: 12, thickness: 0.1}
+    reads: {depth: hiz@mip0, normal: normal}
+    writes: {shadow: contact_shadow}
   lights:
     type: light_cull
     reads: {depth: depth_ms}
@@ -46,14 +79,16 @@ passes:
     type: forward
     when: not lightmapped
     reads: {commands: camera_draws, depth: depth_ms, shadow_map: shadow_map,
-            cascades: cascades, light_grid: light_grid}
+            cascades: cascades, light_grid: light_grid, ao: ao,
+            contact_shadow: contact_shadow}
     writes: {color: hdr_ms}
   forward_baked:  # forward, its indirect light from the bake
     type: forward_baked
-    params: {probe_blend: 0.5, parallax: 1.0, specular_occlusion: 1.0}
+    params: {probe_blend: 0.5, parallax: 1.0, specular_occlusion: 1.0, lightmap_ao: 0.0}
     reads: {commands: camera_draws, depth: depth_ms, shadow_map: shadow_map,
             cascades: cascades, light_grid: light_grid, irradiance: baked_irradiance,
-            sh_r: baked_sh_r, sh_g: baked_sh_g, sh_b: baked_sh_b, probes: baked_probes}
+            sh_r: baked_sh_r, sh_g: baked_sh_g, sh_b: baked_sh_b, probes: baked_probes,
+            ao: ao, contact_shadow: contact_shadow}
     writes: {color: hdr_ms}
   transparent:
     type: forward_transparent

@@ -88,13 +88,12 @@ def main() -> None:
         ctx.destroy()
 
 
-def _overrides(variant: str) -> dict[str, dict[str, float]]:
-    out: dict[str, dict[str, float]] = {}
-    for item in variant.split(","):
-        key, value = item.split("=")
-        pass_name, param = key.split(".")
-        out.setdefault(pass_name, {})[param] = float(value)
-    return out
+def _overrides(variant: str) -> dict[str, dict[str, object]]:
+    """``PASS.PARAM=V,...`` as the command line's --set reads each item."""
+    from himalaya.app.cli import parse_set
+    from himalaya.app.options import parse_overrides
+
+    return parse_overrides(parse_set(item) for item in variant.split(","))
 
 
 if __name__ == "__main__":

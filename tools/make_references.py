@@ -23,7 +23,8 @@ def main() -> None:
     REFERENCES.mkdir(exist_ok=True)
     for name, model in sorted(REFERENCE_SCENES.items()):
         scene = None if model is None else assets / "gltf" / model
-        with Renderer(scene, size=(128, 96), env_size=32) as r:
+        # bake none: a bake in the cache of this machine must not decide the reference
+        with Renderer(scene, size=(128, 96), env_size=32, bake="none") as r:
             image = r.render(2)
         Image.fromarray(image[..., :3]).save(REFERENCES / f"{name}.png")
         print(f"wrote {REFERENCES / name}.png")

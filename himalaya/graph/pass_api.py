@@ -103,6 +103,13 @@ class Pass:
     def declare(cls, params: PassParams, settings: Mapping[str, Any]) -> Sequence[Slot]:
         raise NotImplementedError(f"pass type '{cls.type_name}' declares no slots")
 
+    @classmethod
+    def disabled_reason(cls, params: PassParams) -> str | None:
+        """Why these params make the pass a no-op, or None. A pass with a reason is culled
+        with it, as one whose ``requires`` fail. Read structural fields only: a knob's
+        change does not recompile, so it cannot switch a pass off."""
+        return None
+
     def setup(self, setup: PassSetup) -> None:
         """Create pipelines and pass-owned buffers. Called once per compiled plan."""
 

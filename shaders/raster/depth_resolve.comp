@@ -1,6 +1,7 @@
 #version 460
 // Single-sampled depth and normal for screen-space effects: the nearest sample's depth
-// (reverse-Z: the largest value) and the average normal, renormalized.
+// (reverse-Z: the largest value) and the normal of that same sample, so that at a
+// silhouette both describe the one surface (an average would mix it with what is behind).
 #include "brdf.glsl"
 
 layout(local_size_x = 8, local_size_y = 8) in;
@@ -21,8 +22,11 @@ void main() {
     vec3 n = vec3(0.0);
 #if SAMPLES > 1
     for (int i = 0; i < SAMPLES; ++i) {
-        depth = max(depth, texelFetch(u_depth_ms, p, i).r);
-        n += texelFetch(u_normal_ms, p, i).xyz;
+        float d = texelFetch(u_depth_ms, p, i).r;
+        if (i == 0 || d > depth) {
+            depth = d;
+            n = texelFetch(u_normal_ms, p, i).xyz;
+        }
     }
 #else
     depth = texelFetch(u_depth_ms, p, 0).r;

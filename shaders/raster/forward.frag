@@ -32,6 +32,15 @@ layout(location = 7) flat in uint v_draw;
 #include "baked_light.glsl"
 #endif
 
+#ifdef AMBIENT_OCCLUSION
+// GTAO after its filters: bent normal (world) and visibility, one texel per pixel
+layout(set = 2, binding = AO_BINDING) uniform sampler2D u_ao;
+#endif
+#ifdef CONTACT_SHADOWS
+// the sun's contact-shadow visibility per pixel (contact_shadows.comp)
+layout(set = 2, binding = CONTACT_BINDING) uniform sampler2D u_contact;
+#endif
+
 layout(location = 0) out vec4 o_color;
 
 void main() {
@@ -54,6 +63,9 @@ void main() {
         vec3 geometric = safe_normalize(gltf_front_facing() ? v_normal : -v_normal);
         visibility = sun_visibility(v_world, geometric, depth);
 #endif
+#ifdef CONTACT_SHADOWS
+        visibility *= texelFetch(u_contact, ivec2(gl_FragCoord.xy), 0).r;
+#endif
         color += shade(s, V, L, g_frame.sun_radiance.rgb, compensation) * visibility;
     }
 #ifdef LIGHT_GRID
@@ -67,10 +79,18 @@ void main() {
 #else
     color += punctual_lights(s, v_world, V, compensation);
 #endif
+    AmbientOcclusion ao = no_ambient_occlusion(s.normal);
+#ifdef AMBIENT_OCCLUSION
+    vec4 a = texelFetch(u_ao, ivec2(gl_FragCoord.xy), 0);
+    ao.visibility = a.w;
+    // the bent normal of the pixel's resolved surface; this sample's own normal where
+    // the two disagree (a sample across an edge from the pixel's surface)
+    if (dot(a.xyz, s.normal) > 0.0) ao.bent = a.xyz;
+#endif
 #ifdef BAKED_LIGHT
-    color += baked_light(s, v_world, V, dfg, compensation, v_draw, v_uv1, v_normal);
+    color += baked_light(s, v_world, V, dfg, compensation, v_draw, v_uv1, v_normal, ao);
 #else
-    color += image_based_light(s, V, dfg, compensation);
+    color += image_based_light(s, V, dfg, compensation, ao);
 #endif
 #ifdef TRANSPARENT
     o_color = vec4(color, s.alpha);

@@ -364,9 +364,11 @@ def default_scene_bands(vk_ctx) -> dict[str, Any]:
 
     size = (256, 144)
     images = {}
-    # coarse maps: neighbouring cascades disagree on more pixels (wider penumbrae)
+    # coarse maps: neighbouring cascades disagree on more pixels (wider penumbrae); no
+    # ambient occlusion, whose noise changes from frame to frame
     with Renderer(None, ctx=vk_ctx, size=size, env_size=32, settings={"msaa": 1},
-                  overrides={"shadows": {"resolution": 256}}) as r:
+                  overrides={"shadows": {"resolution": 256},
+                             "gtao": {"enabled": False}}) as r:
         for band in (0.0, 0.2, 0.5):
             r.set("shadows", blend_band=band)
             images[band] = r.render_hdr(1)[..., :3].astype(np.float64)

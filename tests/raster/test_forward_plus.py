@@ -43,7 +43,7 @@ def test_light_grid_matches_all_lights(vk_ctx, tmp_path):
     assert "lights" in names
     flat_yaml = tmp_path / "raster_no_tiles.yaml"
     flat_yaml.write_text(RASTER.read_text().replace(
-        "cascades: cascades, light_grid: light_grid}", "cascades: cascades}"))
+        "cascades: cascades, light_grid: light_grid, ao: ao,", "cascades: cascades, ao: ao,"))
     flat, names = render(vk_ctx, flat_yaml)
     assert "lights" not in names  # culled: nothing reads the grid any more
     assert tiled[..., :3].max() > 0.0

@@ -35,7 +35,9 @@ def test_a_full_scene_keeps_every_pass():
     assert culled(plan) == {}
     assert [p.name for p in plan.passes] == [
         "cull", "shadow_cull", "shadows", "prepass", "prepass_masked", "resolve_depth",
-        "lights", "forward", "transparent", "resolve", "skybox", "tonemap"]
+        "lights", "hiz", "hiz_mips_1", "contact_shadows", "hiz_mips_2", "hiz_mips_3",
+        "hiz_mips_4", "gtao", "ao_filter", "ao_temporal", "forward", "transparent", "resolve",
+        "skybox", "tonemap"]
     # the depth resolve and the light tiles both read the finished multisampled depth
     assert ("resolve_depth", "lights") in plan.levels
 
@@ -43,7 +45,8 @@ def test_a_full_scene_keeps_every_pass():
 def test_no_sun_drops_the_shadow_passes():
     plan = plan_for(FULL - {"directional_light"})
     reason = "requires directional_light: the scene has no directional light"
-    assert culled(plan) == {"shadow_cull": reason, "shadows": reason}
+    assert culled(plan) == {"shadow_cull": reason, "shadows": reason,
+                            "contact_shadows": reason}
     forward = plan.pass_("forward")
     assert next(s for s in forward.slots if s.slot == "shadow_map").resource is None
 
@@ -74,12 +77,20 @@ def test_no_transparency_drops_the_transparent_pass():
             "requires transparent: the scene has no transparent (blended) materials"}
 
 
-def test_no_environment_drops_the_skybox_and_then_the_depth_resolve():
-    # until screen-space effects read them, the resolved depth and normal feed only
-    # the skybox (the light tiles read the multisampled depth)
-    assert culled(plan_for(FULL - {"environment"})) == {
-        "skybox": "requires environment: the scene has no environment map",
-        "resolve_depth": "output unused: nothing reads 'depth', 'normal'"}
+def test_no_environment_drops_the_skybox_and_the_ambient_occlusion():
+    # no ambient light to occlude; the contact shadows still read the resolved depth
+    no_gtao = "when: environment or lightmapped is false"
+    why = culled(plan_for(FULL - {"environment"}))
+    assert why.pop("skybox") == "requires environment: the scene has no environment map"
+    assert why.pop("gtao") == no_gtao
+    assert set(why) == {"ao_filter", "ao_temporal"}
+
+
+def test_no_sun_and_no_environment_drop_the_depth_resolve():
+    # the resolved depth and normal feed the skybox and the screen-space effects only
+    # (the light tiles read the multisampled depth)
+    why = culled(plan_for(FULL - {"environment", "directional_light"}))
+    assert why["resolve_depth"] == "output unused: nothing reads 'depth', 'normal'"
 
 
 def test_the_bare_scene():

@@ -33,10 +33,12 @@ def renderer(ctx, scene, **kw):
 
 
 def assert_finite_resources(r) -> None:
-    """Every single-sampled image of the frame, and the display output, hold no NaN/Inf."""
+    """Every single-sampled image of the frame, and the display output, hold no NaN/Inf.
+    A transient whose memory a later resource of the frame reuses is checked through
+    that one (reading it back would read the later one's contents)."""
     ex = r.executor
     for res in r.plan.resources:
-        if res.type != "image" or res.samples > 1:
+        if res.type != "image" or res.samples > 1 or r.plan.overwritten_later(res.name):
             continue
         if res.layers > 1:
             from himalaya.rhi.commands import readback_image

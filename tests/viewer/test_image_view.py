@@ -52,7 +52,7 @@ def with_views(path: Path, plan: Plan, sources: Sequence[str],
                extra: Mapping[str, Mapping[str, Any]] | None = None) -> str:
     """The pipeline file at ``path`` with one image_view pass per source, as the viewer
     inserts it: params from ``source_params(plan, source)``, the view marked an output."""
-    yaml = YAML(typ="safe")
+    yaml = YAML()  # round trip: the passes keep their order, which the graph reads
     doc = yaml.load(path.read_text())
     for source in sources:
         params = {**source_params(plan, source), **(extra or {}).get(source, {})}

@@ -120,7 +120,7 @@ def test_choosing_the_path_tracer_and_its_tabs(make_viewer):
 def test_reset_and_save_to_yaml_in_params(make_viewer, pipelines: Path):
     path = pipelines / "raster.yaml"
     original = path.read_text()
-    viewer = started(make_viewer, size=(640, 480), pipeline=path)  # tonemap's header is last
+    viewer = started(make_viewer, size=(640, 960), pipeline=path)  # tonemap's header is last
     session = viewer.session
     # a file from outside pipelines/ is still listed, as the running one
     assert str(path.resolve()) in {k.removeprefix("pipeline/")

@@ -177,6 +177,11 @@ def test_the_path_tracing_panel_state_and_background_denoise(make_viewer):
     assert m.run is not run and m.run.submitted == m.samples
 
 
+# GTAO off: its temporal filter converges over the first frames, and these tests compare
+# a frame with a later one
+STILL = {"gtao": {"enabled": False}}
+
+
 def test_a_broken_shader_edit_shows_file_and_line_and_a_fix_reloads(make_viewer, tmp_path):
     import shutil
 
@@ -184,7 +189,7 @@ def test_a_broken_shader_edit_shows_file_and_line_and_a_fix_reloads(make_viewer,
     shutil.copytree(REPO / "shaders", shaders)
     source = shaders / "passes" / "tonemap.comp"
     good = source.read_text()
-    viewer = make_viewer(shader_root=shaders, watch=True)
+    viewer = make_viewer(shader_root=shaders, watch=True, overrides=STILL)
     viewer.ui_visible = False
     before = shot(viewer)
     broken = good.replace("vec3 c = sanitize(hdr.rgb) * scale;", "vec3 c = sanitize(hdr.rgb) * ;")
@@ -210,7 +215,7 @@ def test_f12_writes_a_screenshot_and_says_where(make_viewer, tmp_path, monkeypat
 
 
 def test_a_pipeline_that_fails_to_build_leaves_the_running_one_intact(make_viewer, pipelines):
-    viewer = make_viewer()
+    viewer = make_viewer(overrides=STILL)
     viewer.ui_visible = False
     if 8 in viewer.ctx.caps.msaa_sample_counts:
         pytest.skip("the device renders MSAA 8: no build failure to provoke")

@@ -93,7 +93,7 @@ class Panels:
     def _main_window(self, status: ViewerStatus) -> None:
         io = imgui.get_io()
         imgui.set_next_window_pos(imgui.ImVec2(8, 8), imgui.Cond_.first_use_ever)
-        imgui.set_next_window_size(imgui.ImVec2(380, min(520, io.display_size.y - 16)),
+        imgui.set_next_window_size(imgui.ImVec2(380, min(900, io.display_size.y - 16)),
                                    imgui.Cond_.first_use_ever)
         expanded, _ = imgui.begin("Himalaya")
         if expanded:

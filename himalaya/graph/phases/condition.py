@@ -25,6 +25,8 @@ def condition(state: GraphState) -> GraphState:
         made = [u.resource for u in n.uses if u.writes and u.resource in stored]
         if missing:
             culled[n.name] = f"requires {missing[0]}: {missing_reason(missing[0])}"
+        elif (off := n.cls.disabled_reason(n.params)) is not None:
+            culled[n.name] = off
         elif n.when is not None and not _when(state, n):
             culled[n.name] = f"when: {state.doc.spec.passes[n.name].when} is false"
         elif made:
@@ -92,6 +94,8 @@ def switched_off(n: Node, features: frozenset[str], settings: Any) -> bool:
     """Whether the pass's ``requires`` or ``when:`` turns it off whatever the graph
     holds (a malformed ``when:`` counts as on: condition reports it)."""
     if any(f not in features for f in n.cls.requires):
+        return True
+    if n.cls.disabled_reason(n.params) is not None:
         return True
     if n.when is None:
         return False

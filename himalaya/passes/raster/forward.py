@@ -43,6 +43,24 @@ def lit_slots(color: Slot) -> list[Slot]:
     ]
 
 
+def screen_slots() -> list[Slot]:
+    """The screen-space effects an opaque surface's pixel reads: GTAO's ``ao`` (bent
+    normal, visibility) darkens its ambient light, ``contact_shadow`` its sun."""
+    return [sampled("ao", optional=True, sampler="nearest_clamp"),
+            sampled("contact_shadow", optional=True, sampler="nearest_clamp")]
+
+
+def forward_color(settings: Mapping[str, Any]) -> Slot:
+    return color_attachment("color", ImageSpec("rgba16f", samples=msaa(settings)),
+                            clear=(0.0, 0.0, 0.0, 0.0))
+
+
+def descriptor_binding(slots: Sequence[Slot], name: str) -> int:
+    """The set-2 binding of slot ``name``: its place among the slots with descriptors."""
+    described = [s.name for s in slots if s.descriptor_kind is not None]
+    return described.index(name)
+
+
 @register_pass("forward")
 class Forward(Pass):
     """Shades opaque and alpha-masked surfaces once per sample (depth EQUAL after the
@@ -53,8 +71,7 @@ class Forward(Pass):
 
     @classmethod
     def declare(cls, params: PassParams, settings: Mapping[str, Any]) -> Sequence[Slot]:
-        return lit_slots(color_attachment(
-            "color", ImageSpec("rgba16f", samples=msaa(settings)), clear=(0.0, 0.0, 0.0, 0.0)))
+        return [*lit_slots(forward_color(settings)), *screen_slots()]
 
     alpha_modes: tuple[str, ...] = ("OPAQUE", "MASK")
 
@@ -70,6 +87,13 @@ class Forward(Pass):
         base = {} if setup.wired("shadow_map") else {"NO_SHADOWS": "1"}
         if setup.wired("light_grid"):
             base["LIGHT_GRID"] = "1"
+        slots = self.declare(self.params, setup.settings)
+        if setup.wired("ao"):
+            base["AMBIENT_OCCLUSION"] = "1"
+            base["AO_BINDING"] = str(descriptor_binding(slots, "ao"))
+        if setup.wired("contact_shadow"):
+            base["CONTACT_SHADOWS"] = "1"
+            base["CONTACT_BINDING"] = str(descriptor_binding(slots, "contact_shadow"))
         base.update(self.shading_defines(setup))
         self.pipelines: dict[str, dict[str, Any]] = {}
         for alpha in self.alpha_modes:

@@ -29,7 +29,7 @@ from himalaya.graph.recording import PassRecording, PassSetup
 from himalaya.graph.registry import register_pass
 from himalaya.graph.slots import Slot, sampled
 from himalaya.passes.raster.common import record_mesh_pass
-from himalaya.passes.raster.forward import Forward
+from himalaya.passes.raster.forward import Forward, forward_color, lit_slots, screen_slots
 from himalaya.rhi.desc import SamplerDesc
 
 LIGHTMAP_SAMPLER = SamplerDesc(min_filter="linear", mag_filter="linear", mip_filter="nearest",
@@ -62,13 +62,18 @@ class ForwardBaked(Forward):
         specular_occlusion: float = knob(1.0, "how far the lightmap's occlusion darkens "
                                          "the sky's reflection: 0 not at all, 1 fully",
                                          ge=0.0, le=1.0)
+        lightmap_ao: float = knob(1.0, "how far the screen-space ambient occlusion (slot "
+                                  "ao) darkens the lightmap's light: 0 not at all (the "
+                                  "lightmap holds the occlusion its texels resolve), 1 "
+                                  "fully (contacts smaller than a texel)", ge=0.0, le=1.0)
 
     @classmethod
     def declare(cls, params: PassParams, settings: Mapping[str, Any]) -> Sequence[Slot]:
         return [
-            *super().declare(params, settings),
+            *lit_slots(forward_color(settings)),
             *(sampled(name, sampler=LIGHTMAP_SAMPLER) for name in LIGHTMAP_SLOTS),
             sampled("probes", optional=True, sampler=PROBE_SAMPLER),
+            *screen_slots(),
         ]
 
     def pipeline_options(self) -> dict[str, Any]:

@@ -9,6 +9,7 @@ layout(set = 2, binding = PARAMS_BINDING, std140) uniform Params {
     float probe_blend;  // m
     float parallax;
     float specular_occlusion;
+    float lightmap_ao;
 } u_params;
 
 #endif
