@@ -212,8 +212,8 @@ vec4 probe_reflection(vec3 P, vec3 R, float lod) {
 // vertex_normal: the interpolated normal the bake's texels saw (no normal map);
 // draw: the Draw record, whose row says where its lightmap texels lie.
 // ao: the screen-space occlusion (no_ambient_occlusion without it); on lightmapped
-// surfaces it applies by the knob lightmap_ao, since the lightmap holds the occlusion
-// its texels resolve.
+// surfaces it applies by the knob lightmap_ao, since the bake holds the occlusion its
+// texels resolve: objects without lightmap texels (dynamic ones) take it fully.
 vec3 baked_light(Surface s, vec3 P, vec3 V, vec2 dfg, vec3 compensation, uint draw,
                  vec2 uv1, vec3 vertex_normal, AmbientOcclusion ao) {
     vec3 N = s.normal;
@@ -247,12 +247,15 @@ vec3 baked_light(Surface s, vec3 P, vec3 V, vec2 dfg, vec3 compensation, uint dr
         bindless_cubemaps[nonuniformEXT(g_frame.prefiltered_cubemap)], R,
         s.roughness * g_frame.prefiltered_mips).rgb : vec3(0.0);
     vec3 reflected = local.rgb * local.a + (1.0 - local.a) * sky_occlusion * sky_specular;
-    vec3 specular = reflected * E_spec * compensation
-                  * ambient_specular_visibility(s, N, R, f0, ao);
+    vec3 specular_visibility = ambient_specular_visibility(s, N, R, f0, ao);
     vec3 diffuse_visibility = ambient_diffuse_visibility(s, ao);
     if (row.lightmapped != 0u) {
+        // the bake holds this surface's occlusion (the lightmap's and, in the probes'
+        // captures and the sky's specular occlusion, the reflection's)
+        specular_visibility = mix(vec3(s.occlusion), specular_visibility, u_params.lightmap_ao);
         diffuse_visibility = mix(vec3(s.occlusion), diffuse_visibility, u_params.lightmap_ao);
     }
+    vec3 specular = reflected * E_spec * compensation * specular_visibility;
     vec3 diffuse = E * INV_PI * diffuse_color(s.base_color, s.metallic)
                  * diffuse_fresnel_weight(f0, saturate(dot(N, V))) * diffuse_visibility;
     return diffuse + specular;

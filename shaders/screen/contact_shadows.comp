@@ -1,8 +1,8 @@
 #version 460
 // Contact shadows: from each pixel's surface (lifted off it by a tenth of a pixel's
-// footprint along the normal), a few steps toward the sun through the depth buffer; a step behind the
-// depth buffer's surface (by more than a tenth of a pixel's footprint, and less than the
-// thickness) is shadowed. The surface under a step is interpolated from the texel centres
+// footprint along the normal), a few steps toward the sun through the depth buffer; a
+// step behind the depth buffer's surface (by more than that surface's uncertainty there,
+// and less than the thickness) is shadowed. The surface under a step is interpolated from the texel centres
 // as GTAO's samples are (1 / depth bilinearly: exact for planes), so a sloped floor does
 // not shadow itself. A fixed per-pixel dither spreads the steps (no temporal filter
 // follows).
@@ -16,10 +16,14 @@ layout(set = 2, binding = 1) uniform sampler2D u_normal;
 layout(set = 2, binding = 2, r8) uniform writeonly image2D u_shadow;
 #include "params/contact_shadows.glsl"
 
-// the depth buffer's surface at uv, or a negative number outside the texel centres
-float surface_depth(vec2 uv, ivec2 size) {
+// the depth buffer's surface at uv (x), and how far the four texels around it spread in
+// depth (y: where the surface is steep on screen or has an edge there, how uncertain x
+// is), or a negative x outside the texel centres
+vec2 surface_depth(vec2 uv, ivec2 size) {
     vec2 texel = uv * vec2(size) - 0.5;
-    if (any(lessThan(texel, vec2(0.0))) || any(greaterThan(texel, vec2(size - 1)))) return -1.0;
+    if (any(lessThan(texel, vec2(0.0))) || any(greaterThan(texel, vec2(size - 1)))) {
+        return vec2(-1.0, 0.0);
+    }
     ivec2 hi = size - 1;
     ivec2 base = min(ivec2(floor(texel)), max(hi - 1, ivec2(0)));
     vec2 f = texel - vec2(base);
@@ -28,7 +32,10 @@ float surface_depth(vec2 uv, ivec2 size) {
     float i01 = 1.0 / texelFetch(u_depth, min(base + ivec2(0, 1), hi), 0).r;
     float i11 = 1.0 / texelFetch(u_depth, min(base + ivec2(1, 1), hi), 0).r;
     float inverse = mix(mix(i00, i10, f.x), mix(i01, i11, f.x), f.y);
-    return min(1.0 / max(inverse, 1e-30), BACKGROUND_DEPTH);
+    float nearest = max(max(i00, i10), max(i01, i11));  // of inverse depths, the largest
+    float farthest = min(min(i00, i10), min(i01, i11));
+    float spread = min(1.0 / max(farthest, 1e-30), BACKGROUND_DEPTH) - 1.0 / nearest;
+    return vec2(min(1.0 / max(inverse, 1e-30), BACKGROUND_DEPTH), spread);
 }
 
 void main() {
@@ -62,11 +69,15 @@ void main() {
         vec3 R = origin + L * t;
         if (R.z >= 0.0 && !is_orthographic()) break;  // behind the camera
         vec4 clip = g_frame.proj * vec4(R, 1.0);
-        float scene = surface_depth(clip.xy / clip.w * 0.5 + 0.5, size);
-        if (scene < 0.0) break;  // off screen
-        float behind = -R.z - scene;
+        vec2 scene = surface_depth(clip.xy / clip.w * 0.5 + 0.5, size);
+        if (scene.x < 0.0) break;  // off screen
+        float behind = -R.z - scene.x;
         float ray_pixels_per_metre = 0.5 * float(size.y) * abs(g_frame.proj[1][1]) / clip_w(-R.z);
-        if (behind > 0.1 / ray_pixels_per_metre && behind < u_params.thickness) {
+        // behind by more than the surface's own uncertainty there: a quarter of the depth
+        // spread of the texels around (a steep or curved surface, the nearest sample that
+        // the resolved depth keeps) and a tenth of a pixel
+        float margin = 0.25 * scene.y + 0.1 / ray_pixels_per_metre;
+        if (behind > margin && behind < u_params.thickness) {
             visibility = 0.0;
             break;
         }

@@ -62,10 +62,12 @@ class ForwardBaked(Forward):
         specular_occlusion: float = knob(1.0, "how far the lightmap's occlusion darkens "
                                          "the sky's reflection: 0 not at all, 1 fully",
                                          ge=0.0, le=1.0)
-        lightmap_ao: float = knob(1.0, "how far the screen-space ambient occlusion (slot "
-                                  "ao) darkens the lightmap's light: 0 not at all (the "
-                                  "lightmap holds the occlusion its texels resolve), 1 "
-                                  "fully (contacts smaller than a texel)", ge=0.0, le=1.0)
+        lightmap_ao: float = knob(0.0, "how far the screen-space ambient occlusion (slot "
+                                  "ao) darkens the baked light of lightmapped surfaces: 0 "
+                                  "not at all (the bake holds the occlusion its texels "
+                                  "resolve; measured best), 1 fully (adds contacts smaller "
+                                  "than a texel, and counts larger ones twice); objects "
+                                  "without lightmap texels always take it", ge=0.0, le=1.0)
 
     @classmethod
     def declare(cls, params: PassParams, settings: Mapping[str, Any]) -> Sequence[Slot]:
