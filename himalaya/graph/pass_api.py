@@ -106,8 +106,11 @@ class Pass:
     @classmethod
     def disabled_reason(cls, params: PassParams) -> str | None:
         """Why these params make the pass a no-op, or None. A pass with a reason is culled
-        with it, as one whose ``requires`` fail. Read structural fields only: a knob's
-        change does not recompile, so it cannot switch a pass off."""
+        with it, as one whose ``requires`` fail; by default, one whose Params have a
+        structural ``enabled`` set false. Read structural fields only: a knob's change
+        does not recompile, so it cannot switch a pass off."""
+        if "enabled" in params.structural_fields() and params.enabled is False:  # type: ignore[attr-defined]
+            return "params say enabled: false"
         return None
 
     def setup(self, setup: PassSetup) -> None:

@@ -119,6 +119,20 @@ def _baked_filter(p, s):
     return [sampled("src"), storage_write("out", ImageSpec("rgba16f"))]
 
 
+class _Switchable(Pass):
+    """A pass whose params can switch it off (a structural ``enabled``)."""
+
+    class Params(PassParams):
+        enabled: bool = structural(True, "off: the pass is culled")
+
+    @classmethod
+    def declare(cls, params: PassParams, settings: Mapping[str, Any]) -> Sequence[Slot]:
+        return [storage_write("out", ImageSpec("rgba16f"))]
+
+
+REG.register("switchable", _Switchable)
+
+
 @fake("lit", kind="graphics")
 def _lit(p, s):
     return [sampled("shadow", optional=True), color_attachment("color", ImageSpec("rgba16f"))]

@@ -132,3 +132,23 @@ def test_output_not_produced_is_an_error():
         """, file="o.yaml")
     assert "o.yaml:5: outputs[0]: output 'shadow_map' is not produced" in str(info.value)
     assert "no directional light" in str(info.value)
+
+
+SWITCHED = """
+    pipeline: switched
+    passes:
+      occlusion: {type: switchable, params: {enabled: %s}, writes: {out: ao}}
+      lit: {type: lit, reads: {shadow: ao}, writes: {color: hdr}}
+      tone: {type: tonemap, reads: {color: hdr}, writes: {ldr: ldr}}
+    outputs: [ldr]
+"""
+
+
+def test_a_pass_its_params_switch_off_is_culled_with_that_reason():
+    """Pass.disabled_reason: a structural enabled: false culls the pass as a missing
+    feature would, and the optional slot reading its output is left unbound."""
+    plan = compile_yaml(SWITCHED % "false")
+    assert culled(plan) == {"occlusion": "params say enabled: false"}
+    slot = next(s for s in plan.pass_("lit").slots if s.slot == "shadow")
+    assert slot.resource is None
+    assert culled(compile_yaml(SWITCHED % "true")) == {}

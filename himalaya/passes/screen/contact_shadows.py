@@ -41,11 +41,6 @@ class ContactShadows(Pass):
                                         "viewport height", gt=0.0, le=1.0)
 
     @classmethod
-    def disabled_reason(cls, params: PassParams) -> str | None:
-        assert isinstance(params, ContactShadows.Params)
-        return None if params.enabled else "params say enabled: false"
-
-    @classmethod
     def declare(cls, params: PassParams, settings: Mapping[str, Any]) -> Sequence[Slot]:
         return [
             sampled("depth", formats=(PYRAMID_FORMAT,), sampler="nearest_clamp"),

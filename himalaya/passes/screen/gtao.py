@@ -53,11 +53,6 @@ class Gtao(Pass):
                                         "close to the camera)", gt=0.0, le=1.0)
 
     @classmethod
-    def disabled_reason(cls, params: PassParams) -> str | None:
-        assert isinstance(params, Gtao.Params)
-        return None if params.enabled else "params say enabled: false"
-
-    @classmethod
     def declare(cls, params: PassParams, settings: Mapping[str, Any]) -> Sequence[Slot]:
         assert isinstance(params, Gtao.Params)
         scale = 1.0 if params.resolution == "full" else 0.5
