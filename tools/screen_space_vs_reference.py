@@ -3,10 +3,11 @@ FLIP of the raster image against the converged path tracer with GTAO and contact
 on and off, and GTAO's ambient occlusion against the path tracer's (pipelines/
 reference_ao.yaml: cosine rays to the same radius, binary visibility) as a mean absolute
 error over the pixels that show geometry. Scenes: the default scene under its sky and
-sun, DamagedHelmet and Suzanne in the studio HDRI. No bake is used.
+sun, DamagedHelmet, Suzanne and a machined bracket (tests/screen/scenes.py) in the
+studio HDRI. No bake is used.
 
     python tools/screen_space_vs_reference.py [--size 640x480] [--spp 4096]
-        [--ao-spp 1024] [--cases default helmet suzanne] [--variant PASS.PARAM=V,...]
+        [--ao-spp 1024] [--cases default helmet suzanne part] [--variant PASS.PARAM=V,...]
 """
 
 from __future__ import annotations
@@ -32,13 +33,15 @@ def main() -> None:
     ap.add_argument("--spp", type=int, default=4096, help="reference samples per pixel")
     ap.add_argument("--ao-spp", type=int, default=1024, help="reference AO samples")
     ap.add_argument("--frames", type=int, default=32, help="raster frames (the AO's history)")
-    ap.add_argument("--cases", nargs="+", default=["default", "helmet", "suzanne"])
+    ap.add_argument("--cases", nargs="+", default=["default", "helmet", "suzanne", "part"])
+    ap.add_argument("--work", default="/tmp/screen_space_vs_reference")
     ap.add_argument("--variant", action="append", default=[], metavar="PASS.PARAM=V,...",
                     help="also score the raster path with these parameters (repeatable)")
     args = ap.parse_args()
     from himalaya.app.reference_flip import flip_score, reference_radiance
     from himalaya.app.renderer import Renderer
     from himalaya.rhi.context import Context
+    from tests.screen.scenes import machine_part
 
     size = tuple(int(v) for v in args.size.split("x"))
     assets = Path(os.environ.get("HIMALAYA_ASSETS", REPO.parent / "shared" / "assets"))
@@ -47,6 +50,7 @@ def main() -> None:
         "default": (None, "sky"),
         "helmet": (assets / "gltf" / "DamagedHelmet" / "DamagedHelmet.glb", studio),
         "suzanne": (assets / "gltf" / "Suzanne" / "Suzanne.gltf", studio),
+        "part": (machine_part(Path(args.work)), studio),
     }
     ctx = Context.create(validation=False)
     try:

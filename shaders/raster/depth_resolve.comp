@@ -1,7 +1,10 @@
 #version 460
-// Single-sampled depth and normal for screen-space effects: the nearest sample's depth
-// (reverse-Z: the largest value) and the normal of that same sample, so that at a
-// silhouette both describe the one surface (an average would mix it with what is behind).
+// Single-sampled depth and normal for screen-space effects: of the samples on the nearest
+// surface (reverse-Z: within 5 % of the largest value), the mean depth and the mean
+// normal, renormalized. Over a plane, NDC depth is affine on screen and the samples'
+// centroid is the pixel centre, so the mean is the plane's depth there: GTAO's horizons
+// on a grazing floor stay on it. At a silhouette, the samples behind are left out, so
+// depth and normal describe the one surface.
 #include "brdf.glsl"
 
 layout(local_size_x = 8, local_size_y = 8) in;
@@ -21,13 +24,18 @@ void main() {
     float depth = 0.0;
     vec3 n = vec3(0.0);
 #if SAMPLES > 1
+    float nearest = 0.0;
+    for (int i = 0; i < SAMPLES; ++i) nearest = max(nearest, texelFetch(u_depth_ms, p, i).r);
+    float count = 0.0;
     for (int i = 0; i < SAMPLES; ++i) {
         float d = texelFetch(u_depth_ms, p, i).r;
-        if (i == 0 || d > depth) {
-            depth = d;
-            n = texelFetch(u_normal_ms, p, i).xyz;
+        if (d >= 0.95 * nearest) {
+            depth += d;
+            n += texelFetch(u_normal_ms, p, i).xyz;
+            count += 1.0;
         }
     }
+    depth /= count;
 #else
     depth = texelFetch(u_depth_ms, p, 0).r;
     n = texelFetch(u_normal_ms, p, 0).xyz;

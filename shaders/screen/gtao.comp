@@ -21,7 +21,9 @@ const float MIP_OFFSET = 3.3;
 // wherever uv falls: an open floor raises no false horizon. False outside the texel
 // centres (the screen's edge), where there is nothing to interpolate between.
 bool sample_point(vec2 uv, int mip, out vec3 S) {
-    ivec2 size = textureSize(u_depth, mip);
+    // a level's size from mip 0's: textureSize with a lod that differs between
+    // invocations came back wrong on lavapipe (llvmpipe 15)
+    ivec2 size = max(textureSize(u_depth, 0) >> mip, ivec2(1));
     vec2 texel = uv * vec2(size) - 0.5;
     S = vec3(0.0);
     if (any(lessThan(texel, vec2(0.0))) || any(greaterThan(texel, vec2(size - 1)))) {

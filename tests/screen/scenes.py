@@ -43,3 +43,23 @@ def boxes_on_a_floor(folder: Path, name: str, boxes: Sequence[Box], *,
         b.node(rotation=rot, name="sun", extensions={"KHR_lights_punctual": {"light": 0}})
     Path(folder).mkdir(parents=True, exist_ok=True)
     return b.write(Path(folder) / f"{name}.gltf")
+
+
+def machine_part(folder: Path, name: str = "machine_part") -> Path:
+    """A machined bracket on a floor: a base plate carrying five thin ribs and a boss,
+    so that deep narrow slots, inner corners and a raised block meet at every scale an
+    ambient-occlusion radius of half a metre spans. Lit by whatever environment the
+    renderer is given."""
+    b = GltfBuilder()
+    floor_material = pbr(b, "floor", (0.5, 0.5, 0.5), roughness=0.9)
+    steel = pbr(b, "steel", (0.62, 0.62, 0.64), roughness=0.55)
+    ground = quad((-3.0, 0.0, 3.0), (6.0, 0.0, 0.0), (0.0, 0.0, -6.0))
+    b.node(mesh=mesh(b, [primitive(b, ground, floor_material)], "floor"), name="floor")
+    parts = [box((0.0, 0.05, 0.0), (0.8, 0.1, 0.5))]  # the base plate
+    for i in range(5):  # ribs 2 cm thick, 12 cm tall, in slots 9 cm wide
+        parts.append(box((-0.3 + 0.11 * i, 0.16, 0.0), (0.02, 0.12, 0.46)))
+    parts.append(box((0.3, 0.19, 0.0), (0.16, 0.18, 0.3)))  # the boss
+    b.node(mesh=mesh(b, [primitive(b, g, steel) for g in parts], "bracket"), name="bracket")
+    camera(b, (0.9, 0.85, 1.1), (0.0, 0.1, 0.0))
+    Path(folder).mkdir(parents=True, exist_ok=True)
+    return b.write(Path(folder) / f"{name}.gltf")

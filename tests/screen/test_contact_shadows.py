@@ -64,8 +64,8 @@ def test_contact_shadows_find_what_the_shadow_map_misses(vk_ctx, tmp_path):
     print(f"traced shadow {shadow.sum()} px, CSM misses {missed.sum()}, contact shadows "
           f"find {found.sum()}, add {false.sum()} the tracer lights")
     # measured: the tracer's shadow 954 pixels, the shadow map lights 247 of them, contact
-    # shadows find 78 of those (the steps nearest the plate's steep side face fall within
-    # the margin that keeps curved surfaces from shadowing themselves) and darken 4 that
+    # shadows find 74 of those (the steps nearest the plate's steep side face fall within
+    # the margin that keeps curved surfaces from shadowing themselves) and darken 3 that
     # the tracer lights
     assert missed.sum() >= 0.15 * shadow.sum(), "the shadow map should lose part of it"
     assert found.sum() >= 0.25 * missed.sum()

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tests.screen.scenes import boxes_on_a_floor
+from tests.screen.scenes import boxes_on_a_floor, machine_part
 
 pytestmark = pytest.mark.gpu
 REFERENCE_AO = Path(__file__).resolve().parents[2] / "pipelines" / "reference_ao.yaml"
@@ -46,18 +46,22 @@ def gtao_ao(ctx, scene, frames: int = 16, **params) -> tuple[np.ndarray, np.ndar
 
 # The mean absolute error of GTAO's visibility against the path tracer's, over the pixels
 # that show geometry, on lavapipe at 128x96 after 16 frames against 256 samples per pixel:
-# measured 0.033 (default scene), 0.052 (DamagedHelmet), 0.025 (Suzanne). What GTAO
+# measured 0.034 (default scene), 0.053 (DamagedHelmet), 0.026 (Suzanne), 0.034 (the
+# machined bracket of tests/screen/scenes.py, a machine part's slots and corners). What GTAO
 # misses is what the screen does not show (the hidden sides of objects, the floor under
 # a sphere), so it errs toward too little occlusion. The goal is 0.05; the bound leaves
 # room for the helmet, whose 15 % of this small view is mostly fine normal-mapped detail.
 MAE_BOUND = 0.06
 SCENES = {"default": None, "damaged_helmet": "DamagedHelmet/DamagedHelmet.glb",
-          "suzanne": "Suzanne/Suzanne.gltf"}
+          "suzanne": "Suzanne/Suzanne.gltf", "machine_part": "generated"}
 
 
 @pytest.mark.parametrize("name", list(SCENES))
-def test_gtao_agrees_with_the_path_traced_occlusion(vk_ctx, assets, name):
-    scene = None if SCENES[name] is None else assets / "gltf" / SCENES[name]
+def test_gtao_agrees_with_the_path_traced_occlusion(vk_ctx, assets, tmp_path, name):
+    if name == "machine_part":
+        scene = machine_part(tmp_path)
+    else:
+        scene = None if SCENES[name] is None else assets / "gltf" / SCENES[name]
     ao, depth = gtao_ao(vk_ctx, scene)
     ref = reference_ao(vk_ctx, scene, 256)
     seen = (ref[..., 1] > 0.5) & (depth > 0.0)
