@@ -62,6 +62,16 @@ def test_no_ambient_light_culls_the_occlusion_and_says_why():
     assert "contact_shadows" in names(plan) and "hiz" in names(plan)
 
 
+def test_without_gtao_only_the_pyramid_level_the_contact_shadows_read_is_made():
+    """Culling is per subresource: the contact shadows read mip 0 alone, so the writers
+    of the coarser levels, which only GTAO wanted, go."""
+    plan = plan_for(frozenset({"directional_light"}))
+    why = reasons(plan)
+    assert "hiz" in names(plan)
+    for m in range(1, 5):
+        assert why[f"hiz_mips_{m}"] == f"output unused: nothing reads 'hiz' (mip {m}, layer 0)"
+
+
 def test_no_sun_culls_the_contact_shadows():
     plan = plan_for(frozenset({"environment"}))
     assert reasons(plan)["contact_shadows"] == (
