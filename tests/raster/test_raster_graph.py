@@ -83,6 +83,10 @@ def test_no_environment_drops_the_skybox_and_the_ambient_occlusion():
     why = culled(plan_for(FULL - {"environment"}))
     assert why.pop("skybox") == "requires environment: the scene has no environment map"
     assert why.pop("gtao") == no_gtao
+    # the contact shadows read only the pyramid's first level
+    for m in range(1, 5):
+        assert why.pop(f"hiz_mips_{m}") == (
+            f"output unused: nothing reads 'hiz' (mip {m}, layer 0)")
     assert set(why) == {"ao_filter", "ao_temporal"}
 
 
