@@ -40,6 +40,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     parser = argparse.ArgumentParser(prog="himalaya", description=__doc__)
     parser.add_argument("-v", "--verbose", action="store_true", help="log at INFO level")
+    parser.add_argument("--version", action=_Version, nargs=0,
+                        help="print the version and the Vulkan device and driver, and exit")
     sub = parser.add_subparsers(dest="command", required=True)
     graph_command.add_parser(sub)
     render_command.add_parser(sub)
@@ -48,6 +50,40 @@ def build_parser() -> argparse.ArgumentParser:
     parity_command.add_parser(sub)
     bake_command.add_parser(sub)
     return parser
+
+
+def version_text() -> str:
+    """The package's version (pyproject.toml's, as installed) and the Vulkan device and
+    driver this machine renders with."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        ours = version("himalaya")
+    except PackageNotFoundError:  # run from a checkout without installing it
+        ours = "unknown (not installed)"
+    lines = [f"himalaya {ours}"]
+    try:
+        from himalaya.rhi.context import Context
+
+        ctx = Context.create(validation=False)
+    except Exception as exc:  # no loader, no device: say so, the version still prints
+        lines.append(f"Vulkan: not available ({exc})")
+        return "\n".join(lines)
+    try:
+        c = ctx.caps
+        lines.append(f"Vulkan {c.api_version}: {c.device_name} ({c.device_type}), driver "
+                     f"{c.driver_name} {c.driver_info}".rstrip())
+        lines.append(f"ray tracing: {'yes' if c.ray_tracing else 'no'}")
+    finally:
+        ctx.destroy()
+    return "\n".join(lines)
+
+
+class _Version(argparse.Action):
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace,
+                 values: object, option_string: str | None = None) -> None:
+        print(version_text())
+        parser.exit()
 
 
 def main(argv: list[str] | None = None) -> int:

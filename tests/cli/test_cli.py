@@ -217,3 +217,33 @@ def test_an_unwritable_output_is_refused_before_rendering(capsys, tmp_path):
     assert code == 2 and "is a file, where a folder should be" in err, err
     code, _, err = run(capsys, "render", "--size", "16x16", "--output", str(tmp_path))
     assert code == 2 and "cannot write" in err, err
+
+
+def test_version_names_the_package_and_the_vulkan_device(capsys):
+    from importlib.metadata import version
+
+    from himalaya.app.cli import main
+
+    with pytest.raises(SystemExit) as exit_:
+        main(["--version"])
+    assert exit_.value.code == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0] == f"himalaya {version('himalaya')}"
+    assert out[1].startswith("Vulkan 1.") and " driver " in out[1]
+    assert out[2] in ("ray tracing: yes", "ray tracing: no")
+
+
+def test_version_without_vulkan_still_prints_the_version(capsys, monkeypatch):
+    from himalaya.app.cli import main
+    from himalaya.rhi.context import Context
+
+    def missing(*args, **kwargs):
+        raise OSError("libvulkan.so.1: cannot open shared object file")
+
+    monkeypatch.setattr(Context, "create", staticmethod(missing))
+    with pytest.raises(SystemExit) as exit_:
+        main(["--version"])
+    assert exit_.value.code == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].startswith("himalaya ")
+    assert out[1] == "Vulkan: not available (libvulkan.so.1: cannot open shared object file)"
