@@ -36,6 +36,7 @@ def main() -> None:
     import os
 
     from himalaya.app.cli import main as cli
+    from himalaya.app.options import parse_override_list
     from himalaya.app.reference_flip import flip_score, reference_radiance
     from himalaya.app.renderer import Renderer
     from himalaya.rhi.context import Context
@@ -71,7 +72,7 @@ def main() -> None:
             traced = time.perf_counter() - started
             scores = {}
             runs = [("with", out, {}), ("without", "none", {})]
-            runs += [(variant, out, _overrides(variant)) for variant in args.variant]
+            runs += [(variant, out, parse_override_list(variant)) for variant in args.variant]
             for label, bake, overrides in runs:
                 with Renderer(scene, size=size, env=environment, ctx=ctx, bake=bake,
                               overrides=overrides) as r:
@@ -86,14 +87,6 @@ def main() -> None:
                 print(f"  {name} with the bake, {variant}: {scores[variant]}", flush=True)
     finally:
         ctx.destroy()
-
-
-def _overrides(variant: str) -> dict[str, dict[str, object]]:
-    """``PASS.PARAM=V,...`` as the command line's --set reads each item."""
-    from himalaya.app.cli import parse_set
-    from himalaya.app.options import parse_overrides
-
-    return parse_overrides(parse_set(item) for item in variant.split(","))
 
 
 if __name__ == "__main__":

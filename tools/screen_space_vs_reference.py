@@ -38,9 +38,11 @@ def main() -> None:
     ap.add_argument("--variant", action="append", default=[], metavar="PASS.PARAM=V,...",
                     help="also score the raster path with these parameters (repeatable)")
     args = ap.parse_args()
+    from himalaya.app.options import parse_override_list
     from himalaya.app.reference_flip import flip_score, reference_radiance
     from himalaya.app.renderer import Renderer
     from himalaya.rhi.context import Context
+    from himalaya.scene.environment import LUMINANCE
     from tests.screen.scenes import machine_part
 
     size = tuple(int(v) for v in args.size.split("x"))
@@ -60,7 +62,7 @@ def main() -> None:
             ref = reference_radiance(scene, size=size, spp=args.spp, env=env, ctx=ctx)
             traced = time.perf_counter() - started
             runs: list[tuple[str, dict[str, dict[str, Any]]]] = [("on", {}), ("off", OFF)]
-            runs += [(v, _overrides(v)) for v in args.variant]
+            runs += [(v, parse_override_list(v)) for v in args.variant]
             scores = {}
             brightness: dict[str, float] = {}
             ao = depth = None
@@ -74,7 +76,7 @@ def main() -> None:
                         ao = r.executor.readback("ao")[..., 3].astype(np.float64)
                         depth = r.executor.readback("depth")[..., 0]
                 scores[label] = flip_score(show(ref), show(image))
-                brightness[label] = _luminance(image).mean() / _luminance(ref).mean() - 1.0
+                brightness[label] = (image @ LUMINANCE).mean() / (ref @ LUMINANCE).mean() - 1.0
             with Renderer(scene, REFERENCE_AO, size=size, env=None, ctx=ctx,
                           bake="none") as r:
                 r.render(args.ao_spp)
@@ -93,18 +95,6 @@ def main() -> None:
                 print(f"  {name}, {v}: {scores[v]} ({brightness[v]:+.1%})", flush=True)
     finally:
         ctx.destroy()
-
-
-def _luminance(rgb: np.ndarray) -> np.ndarray:
-    return rgb[..., :3].astype(np.float64) @ np.array([0.2126, 0.7152, 0.0722])
-
-
-def _overrides(variant: str) -> dict[str, dict[str, object]]:
-    """``PASS.PARAM=V,...`` as the command line's --set reads each item."""
-    from himalaya.app.cli import parse_set
-    from himalaya.app.options import parse_overrides
-
-    return parse_overrides(parse_set(item) for item in variant.split(","))
 
 
 if __name__ == "__main__":

@@ -56,6 +56,13 @@ def parse_overrides(items: Iterable[tuple[str, str, str]]) -> dict[str, dict[str
     return out
 
 
+def parse_override_list(text: str) -> dict[str, dict[str, object]]:
+    """``PASS.PARAM=V,...``: several --set items in one (the measuring tools' variants)."""
+    from himalaya.app.cli import parse_set
+
+    return parse_overrides(parse_set(item) for item in text.split(","))
+
+
 def assumed_imports(pipeline: str | Path) -> dict[str, Any]:
     """Stand-ins for what a pipeline file imports from the persistent store, for
     commands that compile without running anything (graph, bench graph): a 1024x512

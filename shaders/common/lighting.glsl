@@ -61,7 +61,7 @@ vec3 ambient_diffuse_visibility(Surface s, AmbientOcclusion ao) {
 // exactly 1), with the multi-bounce fit on the specular colour; or the material's.
 vec3 ambient_specular_visibility(Surface s, vec3 N, vec3 R, vec3 f0, AmbientOcclusion ao) {
     vec3 v = vec3(1.0);
-    if (ao.visibility < 0.999) {
+    if (ao.visibility < 1.0) {  // as the diffuse: no work where nothing is occluded
         float open = gtao_specular_visibility(N, ao.bent, ao.visibility, R,
                                               perceptual_to_alpha(s.roughness));
         v = min(gtao_multibounce(open, f0), vec3(1.0));

@@ -17,16 +17,17 @@ layout(set = 2, binding = 6, rgba16f) uniform writeonly image2D u_meta;
 
 const float META_MAX_DEPTH = 65000.0;  // what half floats hold
 
+// +-1 by the sign of each component, zero counting as positive
+vec2 sign_not_zero(vec2 v) { return vec2(v.x >= 0.0 ? 1.0 : -1.0, v.y >= 0.0 ? 1.0 : -1.0); }
+
 vec2 oct_encode(vec3 n) {
     n /= abs(n.x) + abs(n.y) + abs(n.z);
-    vec2 e = n.xy;
-    if (n.z < 0.0) e = (1.0 - abs(n.yx)) * vec2(n.x >= 0.0 ? 1.0 : -1.0, n.y >= 0.0 ? 1.0 : -1.0);
-    return e;
+    return n.z < 0.0 ? (1.0 - abs(n.yx)) * sign_not_zero(n.xy) : n.xy;
 }
 
 vec3 oct_decode(vec2 e) {
     vec3 n = vec3(e, 1.0 - abs(e.x) - abs(e.y));
-    if (n.z < 0.0) n.xy = (1.0 - abs(n.yx)) * vec2(n.x >= 0.0 ? 1.0 : -1.0, n.y >= 0.0 ? 1.0 : -1.0);
+    if (n.z < 0.0) n.xy = (1.0 - abs(n.yx)) * sign_not_zero(n.xy);
     return safe_normalize(n);
 }
 

@@ -2,11 +2,12 @@
 // Contact shadows: from each pixel's surface (lifted off it by a tenth of a pixel's
 // footprint along the normal), a few steps toward the sun through the depth buffer; a
 // step behind the depth buffer's surface (by more than that surface's uncertainty there,
-// and less than the thickness) is shadowed. The surface under a step is interpolated from the texel centres
-// as GTAO's samples are (1 / depth bilinearly: exact for planes), so a sloped floor does
-// not shadow itself. A fixed per-pixel dither spreads the steps (no temporal filter
-// follows).
+// and less than the thickness) is shadowed. The surface under a step is interpolated
+// from the texel centres as GTAO's samples are (pyramid_taps.glsl: exact for planes), so
+// a sloped floor does not shadow itself. A fixed per-pixel dither spreads the steps (no
+// temporal filter follows).
 #include "view_depth.glsl"
+#include "pyramid_taps.glsl"
 #include "brdf.glsl"
 #include "screen_noise.glsl"
 
@@ -19,23 +20,14 @@ layout(set = 2, binding = 2, r8) uniform writeonly image2D u_shadow;
 // the depth buffer's surface at uv (x), and how far the four texels around it spread in
 // depth (y: where the surface is steep on screen or has an edge there, how uncertain x
 // is), or a negative x outside the texel centres
-vec2 surface_depth(vec2 uv, ivec2 size) {
-    vec2 texel = uv * vec2(size) - 0.5;
-    if (any(lessThan(texel, vec2(0.0))) || any(greaterThan(texel, vec2(size - 1)))) {
-        return vec2(-1.0, 0.0);
-    }
-    ivec2 hi = size - 1;
-    ivec2 base = min(ivec2(floor(texel)), max(hi - 1, ivec2(0)));
-    vec2 f = texel - vec2(base);
-    float i00 = 1.0 / texelFetch(u_depth, base, 0).r;
-    float i10 = 1.0 / texelFetch(u_depth, min(base + ivec2(1, 0), hi), 0).r;
-    float i01 = 1.0 / texelFetch(u_depth, min(base + ivec2(0, 1), hi), 0).r;
-    float i11 = 1.0 / texelFetch(u_depth, min(base + ivec2(1, 1), hi), 0).r;
-    float inverse = mix(mix(i00, i10, f.x), mix(i01, i11, f.x), f.y);
-    float nearest = max(max(i00, i10), max(i01, i11));  // of inverse depths, the largest
-    float farthest = min(min(i00, i10), min(i01, i11));
+vec2 surface_depth(vec2 uv) {
+    PyramidTaps taps;
+    if (!pyramid_taps(u_depth, uv, 0, taps)) return vec2(-1.0, 0.0);
+    vec4 i = taps.inverse;
+    float nearest = max(max(i.x, i.y), max(i.z, i.w));  // of inverse depths, the largest
+    float farthest = min(min(i.x, i.y), min(i.z, i.w));
     float spread = min(1.0 / max(farthest, 1e-30), BACKGROUND_DEPTH) - 1.0 / nearest;
-    return vec2(min(1.0 / max(inverse, 1e-30), BACKGROUND_DEPTH), spread);
+    return vec2(tapped_depth(taps), spread);
 }
 
 void main() {
@@ -55,8 +47,7 @@ void main() {
     n_view = normalize(n_view);
     vec2 uv = (vec2(p) + 0.5) / vec2(size);
     vec3 P = view_position_uv(uv, depth);
-    float pixels_per_metre = 0.5 * float(size.y) * abs(g_frame.proj[1][1]) / clip_w(depth);
-    float footprint = 1.0 / pixels_per_metre;
+    float footprint = 1.0 / pixels_per_metre(depth, float(size.y));
     vec3 origin = P + n_view * (0.1 * footprint);
     // the march's length on screen is bounded (close to the camera a metre is many pixels)
     float length_m = min(u_params.ray_length,
@@ -69,14 +60,13 @@ void main() {
         vec3 R = origin + L * t;
         if (R.z >= 0.0 && !is_orthographic()) break;  // behind the camera
         vec4 clip = g_frame.proj * vec4(R, 1.0);
-        vec2 scene = surface_depth(clip.xy / clip.w * 0.5 + 0.5, size);
+        vec2 scene = surface_depth(clip.xy / clip.w * 0.5 + 0.5);
         if (scene.x < 0.0) break;  // off screen
         float behind = -R.z - scene.x;
-        float ray_pixels_per_metre = 0.5 * float(size.y) * abs(g_frame.proj[1][1]) / clip_w(-R.z);
         // behind by more than the surface's own uncertainty there: a quarter of the depth
         // spread of the texels around (a steep or curved surface, the nearest sample that
         // the resolved depth keeps) and a tenth of a pixel
-        float margin = 0.25 * scene.y + 0.1 / ray_pixels_per_metre;
+        float margin = 0.25 * scene.y + 0.1 / pixels_per_metre(-R.z, float(size.y));
         if (behind > margin && behind < u_params.thickness) {
             visibility = 0.0;
             break;

@@ -3,6 +3,7 @@
 // cosine-weighted visibility and bent normal of each (ambient_occlusion.glsl). Out:
 // world-space bent normal and visibility; background pixels (0, 0, 0, 1).
 #include "view_depth.glsl"
+#include "pyramid_taps.glsl"
 #include "ambient_occlusion.glsl"
 #include "screen_noise.glsl"
 
@@ -15,29 +16,13 @@ layout(set = 2, binding = 2, rgba16f) uniform writeonly image2D u_ao;
 // XeGTAO's offset: samples this many mips below log2 of their distance in pixels
 const float MIP_OFFSET = 3.3;
 
-// The surface point the pyramid holds at uv on a mip: 1 / depth (of the texels' harmonic
-// means) interpolated bilinearly between the four texel centres around uv. For a plane
-// seen in perspective 1 / depth is affine on screen, so the point lies on the plane
-// wherever uv falls: an open floor raises no false horizon. False outside the texel
-// centres (the screen's edge), where there is nothing to interpolate between.
+// The surface point the pyramid holds at uv on a mip (pyramid_taps.glsl); false off the
+// texel centres.
 bool sample_point(vec2 uv, int mip, out vec3 S) {
-    // a level's size from mip 0's: textureSize with a lod that differs between
-    // invocations came back wrong on lavapipe (llvmpipe 15)
-    ivec2 size = max(textureSize(u_depth, 0) >> mip, ivec2(1));
-    vec2 texel = uv * vec2(size) - 0.5;
+    PyramidTaps taps;
     S = vec3(0.0);
-    if (any(lessThan(texel, vec2(0.0))) || any(greaterThan(texel, vec2(size - 1)))) {
-        return false;
-    }
-    ivec2 hi = size - 1;
-    ivec2 base = min(ivec2(floor(texel)), max(hi - 1, ivec2(0)));
-    vec2 f = texel - vec2(base);
-    float i00 = 1.0 / texelFetch(u_depth, base, mip).g;
-    float i10 = 1.0 / texelFetch(u_depth, min(base + ivec2(1, 0), hi), mip).g;
-    float i01 = 1.0 / texelFetch(u_depth, min(base + ivec2(0, 1), hi), mip).g;
-    float i11 = 1.0 / texelFetch(u_depth, min(base + ivec2(1, 1), hi), mip).g;
-    float inverse = mix(mix(i00, i10, f.x), mix(i01, i11, f.x), f.y);
-    S = view_position_uv(uv, min(1.0 / max(inverse, 1e-30), BACKGROUND_DEPTH));
+    if (!pyramid_taps(u_depth, uv, mip, taps)) return false;
+    S = view_position_uv(uv, tapped_depth(taps));
     return true;
 }
 
@@ -60,9 +45,9 @@ void main() {
     vec3 V = view_direction(P);
     vec3 N = safe_normalize(mat3(g_frame.view) * n_world, V);
 
-    float pixels_per_metre = 0.5 * float(full.y) * abs(g_frame.proj[1][1]) / clip_w(depth);
     float radius = u_params.radius;
-    float radius_px = min(radius * pixels_per_metre, u_params.max_screen_radius * float(full.y));
+    float radius_px = min(radius * pixels_per_metre(depth, float(full.y)),
+                          u_params.max_screen_radius * float(full.y));
     if (!(radius_px >= 1.0)) {  // nothing within a pixel (or a non-finite radius)
         imageStore(u_ao, p, vec4(n_world, 1.0));
         return;

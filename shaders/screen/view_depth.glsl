@@ -34,6 +34,11 @@ float linear_depth(vec2 ndc, float z) {
     return min(-v.z / v.w, BACKGROUND_DEPTH);
 }
 
+// how many pixels of a viewport `height` pixels high a metre spans at this depth
+float pixels_per_metre(float depth, float height) {
+    return 0.5 * height * abs(g_frame.proj[1][1]) / clip_w(depth);
+}
+
 // the direction from a view-space point toward the camera
 vec3 view_direction(vec3 P) {
     return is_orthographic() ? vec3(0.0, 0.0, 1.0) : normalize(-P);

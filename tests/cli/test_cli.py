@@ -247,3 +247,10 @@ def test_version_without_vulkan_still_prints_the_version(capsys, monkeypatch):
     out = capsys.readouterr().out.splitlines()
     assert out[0].startswith("himalaya ")
     assert out[1] == "Vulkan: not available (libvulkan.so.1: cannot open shared object file)"
+
+
+def test_a_list_of_overrides_reads_as_the_same_number_of_set_items():
+    from himalaya.app.options import parse_override_list
+
+    assert parse_override_list("gtao.enabled=false,gtao.radius=0.25,ao_filter.radius=1") == {
+        "gtao": {"enabled": False, "radius": 0.25}, "ao_filter": {"radius": 1}}

@@ -129,14 +129,9 @@ def _orbit(r, angles):
     return out
 
 
-def _reprojected_change(prev, cur) -> float:
+def _reprojected(a0, z0, v0, a1, z1, v1) -> float:
     """Mean |AO now - AO last frame at the same surface point| over the pixels whose
     surface last frame's image showed (nearest texel, depth-checked)."""
-    (ao0, _, z0, v0), (ao1, _, z1, v1) = prev, cur
-    return _reprojected(ao0, z0, v0, ao1, z1, v1)
-
-
-def _reprojected(a0, z0, v0, a1, z1, v1) -> float:
     h, w = z1.shape
     ys, xs = np.nonzero(z1 > 0.0)
     ndc = np.stack([(xs + 0.5) / w * 2 - 1, (ys + 0.5) / h * 2 - 1, z1[ys, xs],
@@ -159,8 +154,9 @@ def test_the_filtered_occlusion_is_stable_on_a_camera_orbit(vk_ctx):
     with raster(vk_ctx, None) as r:
         r.render(16)
         frames = _orbit(r, [0.5 * i for i in range(8)])
-    filtered = [_reprojected_change(a, b) for a, b in itertools.pairwise(frames)]
-    raw = [_reprojected(a[1], a[2], a[3], b[1], b[2], b[3]) for a, b in itertools.pairwise(frames)]
+    pairs = list(itertools.pairwise(frames))
+    filtered = [_reprojected(a[0], a[2], a[3], b[0], b[2], b[3]) for a, b in pairs]
+    raw = [_reprojected(a[1], a[2], a[3], b[1], b[2], b[3]) for a, b in pairs]
     print(f"frame-to-frame change: filtered {np.mean(filtered):.4f}, raw {np.mean(raw):.4f}")
     assert np.mean(filtered) < 0.01
     assert np.mean(filtered) < 0.5 * np.mean(raw)

@@ -56,6 +56,11 @@ class Setup:
         """False for an optional slot the pipeline file left unconnected."""
         return slot in self._wired
 
+    def binding(self, slot: str) -> int:
+        """The set-2 binding of a declared slot, as the plan numbered them (for a shader
+        whose bindings depend on which slots the pass declares)."""
+        return self._slot_names.index(slot)
+
     def _defines(self, defines: dict[str, str] | None) -> dict[str, str] | None:
         if self._params_binding is None:
             return defines

@@ -55,12 +55,6 @@ def forward_color(settings: Mapping[str, Any]) -> Slot:
                             clear=(0.0, 0.0, 0.0, 0.0))
 
 
-def descriptor_binding(slots: Sequence[Slot], name: str) -> int:
-    """The set-2 binding of slot ``name``: its place among the slots with descriptors."""
-    described = [s.name for s in slots if s.descriptor_kind is not None]
-    return described.index(name)
-
-
 @register_pass("forward")
 class Forward(Pass):
     """Shades opaque and alpha-masked surfaces once per sample (depth EQUAL after the
@@ -87,13 +81,12 @@ class Forward(Pass):
         base = {} if setup.wired("shadow_map") else {"NO_SHADOWS": "1"}
         if setup.wired("light_grid"):
             base["LIGHT_GRID"] = "1"
-        slots = self.declare(self.params, setup.settings)
         if setup.wired("ao"):
             base["AMBIENT_OCCLUSION"] = "1"
-            base["AO_BINDING"] = str(descriptor_binding(slots, "ao"))
+            base["AO_BINDING"] = str(setup.binding("ao"))
         if setup.wired("contact_shadow"):
             base["CONTACT_SHADOWS"] = "1"
-            base["CONTACT_BINDING"] = str(descriptor_binding(slots, "contact_shadow"))
+            base["CONTACT_BINDING"] = str(setup.binding("contact_shadow"))
         base.update(self.shading_defines(setup))
         self.pipelines: dict[str, dict[str, Any]] = {}
         for alpha in self.alpha_modes:
